@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test venv lint clean
+.PHONY: demo test venv lint clean browser
 
 venv: $(STAMP)
 
@@ -15,10 +15,21 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[workflow,test]'
 	touch $(STAMP)
 
+# The report browser test drives Debian's chromium through selenium. As root (CI, the dev machines)
+# this installs chromium and chromium-driver when missing; elsewhere the test says why it is skipped.
+browser:
+	@if command -v chromium >/dev/null && command -v chromedriver >/dev/null; then :; \
+	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	  echo "installing chromium and chromium-driver (apt-get) for the report browser test"; \
+	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver >/dev/null) \
+	    || echo "warning: could not install chromium; the browser test will be skipped"; \
+	else echo "note: chromium/chromedriver missing and not root: the report browser test will be skipped"; fi
+
 demo: $(STAMP)
 	$(BIN)/snakemake --cores 2 --snakefile Snakefile
+	@echo "Reports:"; for f in results/*/report.html; do echo "  $$PWD/$$f"; done
 
-test: $(STAMP)
+test: $(STAMP) browser
 	$(BIN)/python -m pytest -q tests
 
 lint: $(STAMP)

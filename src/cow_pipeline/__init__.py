@@ -1,6 +1,6 @@
 """cow_pipeline: patient-specific 1-D blood flow in the circle of Willis.
 
-Stages: geometry -> network -> cases -> simulate -> analyse -> report (see docs/ and DESIGN.md).
+Stages: geometry -> network -> cases -> simulate -> analyse -> report (see docs/contracts.md).
 Core modules (network, physics, solver, analysis) are CGS inside and never import plotting or
 workflow packages.
 """

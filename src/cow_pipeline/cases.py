@@ -140,7 +140,7 @@ def network_from_rows(rows, *, wall: Wall, friction: Friction, source) -> Networ
 
 
 def read_network_json(path) -> list[dict]:
-    """Vessel rows (CGS) from the geometry stage's network.json (DESIGN.md contract, checked)."""
+    """Vessel rows (CGS) from the geometry stage's network.json (docs/contracts.md, checked)."""
     from .io.network_json import read_network
     from .io.vessel_table import rows_from_network
 

@@ -121,6 +121,42 @@ def cmd_geometry(args) -> int:
     return 0
 
 
+def cmd_analyse(args) -> int:
+    from .analysis.tables import analyse_patient
+    from .io.analysis_files import write_analysis
+    from .io.results import read_simulation
+
+    records = [read_simulation(Path(d)) for d in args.sim_dirs]
+    names = [r.scenario for r in records]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise InputError(f"scenario '{dup[0]}' given twice; accepted: one result folder per scenario",
+                         source=str(args.sim_dirs[names.index(dup[0])]))
+    write_analysis(Path(args.out), analyse_patient(records))
+    print(f"analysed {len(records)} scenario(s): {', '.join(names)}; wrote {args.out}/metrics.csv, sweep.csv "
+          "and <scenario>/wia.csv")
+    return 0
+
+
+def cmd_report(args) -> int:
+    from .report.patient import build_patient_report
+
+    out = build_patient_report(Path(args.patient_results), Path(args.out),
+                               patient_dir=Path(args.patient_dir) if args.patient_dir else None)
+    print(f"wrote {out} ({out.stat().st_size / 1e6:.2f} MB)")
+    return 0
+
+
+def cmd_cohort(args) -> int:
+    from .report.cohort import build_cohort
+
+    out, missing = build_cohort(Path(args.results), Path(args.out), patients=args.patients or None)
+    print(f"wrote {out}/summary.csv and {out}/report.html")
+    for m in missing:
+        print(f"missing patient {m['patient']}: {m['reason']}", file=sys.stderr)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="cow-pipeline", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -143,6 +179,20 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--out", required=True, help="output folder")
     g.add_argument("--patient", help="patient.yaml (labels, inlet choice)")
     g.set_defaults(func=cmd_geometry)
+    a = sub.add_parser("analyse", help="wave intensity, metrics and sweep tables of simulation results")
+    a.add_argument("sim_dirs", nargs="+", metavar="SIM_DIR", help="result folders sim/<scenario>/ of one patient")
+    a.add_argument("--out", required=True, help="output folder (metrics.csv, sweep.csv, <scenario>/wia.csv)")
+    a.set_defaults(func=cmd_analyse)
+    r = sub.add_parser("report", help="a patient's self-contained report.html")
+    r.add_argument("patient_results", help="results/<patient>/ (with sim/ and, if run, analysis/ and geometry/)")
+    r.add_argument("--out", required=True, help="report .html file; figures go to figures/ beside it")
+    r.add_argument("--patient-dir", help="the patient's input folder, listed with SHA-256 in the report")
+    r.set_defaults(func=cmd_report)
+    h = sub.add_parser("cohort", help="cohort summary.csv and report.html over all patients' results")
+    h.add_argument("results", help="the results folder (one sub-folder per patient)")
+    h.add_argument("--out", required=True, help="output folder (summary.csv, report.html)")
+    h.add_argument("--patients", nargs="*", help="the patients expected (default: every folder in RESULTS)")
+    h.set_defaults(func=cmd_cohort)
     return p
 
 

@@ -31,6 +31,10 @@ SOLVER_SPEC = (
     Param(name="store_dt_s", unit="s", default=1.0e-3, check="positive",
           doc="sampling interval of stored waveforms and fields (rounded to whole time steps; "
               "set to dt for the solver's own resolution)"),
+    Param(name="probe_sampling", unit="-", default="store", kind=str, choices=("store", "step"),
+          doc="how often the probe series are recorded: 'store' every store_dt_s (as the fields), 'step' at "
+              "every solver step (what wave intensity analysis needs: differences over the solver's own dt); "
+              "waveforms.csv stays at store_dt_s either way, fields.npz holds the full probe series"),
     Param(name="probe_spacing_cm", unit="cm", default=1.0, check="positive",
           doc="probes at inlet, quarter points, midpoint, outlet and every this many cm"),
     Param(name="junction_pressure", unit="-", default="total", kind=str, choices=("total", "static"),
@@ -58,6 +62,7 @@ class SolverSettings:
     start: str = "steady"
     start_harmonics: int = 24
     store_dt_s: float = 1.0e-3
+    probe_sampling: str = "store"
     probe_spacing_cm: float = 1.0
     junction_pressure: str = "total"
     newton_tol_rel: float = 1.0e-10

@@ -46,6 +46,36 @@ def test_every_scenario_simulated(workdir):
     assert q["mca_stenosis_90"] < 0.9 * q["mca_stenosis_00"]
 
 
+def test_analysis_reports_and_cohort(workdir):
+    import pandas as pd
+
+    res = workdir / "results" / "kang2023_two_daughter"
+    metrics = pd.read_csv(res / "analysis" / "metrics.csv")
+    assert set(metrics["scenario"]) == {"mca_stenosis_00", "mca_stenosis_90"}
+    for sc in ("mca_stenosis_00", "mca_stenosis_90"):
+        assert (res / "analysis" / sc / "wia.csv").stat().st_size > 0
+    html = (res / "report.html").read_text()
+    assert "data:image/png;base64," in html and 0 < len(html) < 5e6
+    assert {p.name for p in (res / "figures").glob("*.png")} >= {"network.png", "positions.png", "overlays.png",
+                                                                 "wave_intensity.png",
+                                                                 "metrics_vs_area_reduction.png"}
+    for name in ("analyse", "report"):
+        assert (res / "logs" / f"{name}.log").exists()
+    cohort = pd.read_csv(workdir / "results" / "cohort" / "summary.csv")
+    assert set(cohort["patient"]) == {"kang2023_two_daughter"} and len(cohort) == len(metrics)
+    assert 'href="../kang2023_two_daughter/report.html"' in (workdir / "results" / "cohort" / "report.html").read_text()
+
+
+def test_snakemake_report_archive(workdir, tmp_path):
+    import zipfile
+
+    proc = snakemake(workdir, "--report", str(tmp_path / "report.zip"))
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    names = zipfile.ZipFile(tmp_path / "report.zip").namelist()
+    assert any(n.endswith("wave_intensity.png") for n in names)
+    assert any(n.endswith("cohort/report.html") or n.endswith("report.html") for n in names)
+
+
 def test_nothing_to_do_when_up_to_date_and_rerun_after_an_edit(workdir):
     proc = snakemake(workdir, "--cores", "1", "-n")
     assert proc.returncode == 0
@@ -55,7 +85,8 @@ def test_nothing_to_do_when_up_to_date_and_rerun_after_an_edit(workdir):
     p.write_text(p.read_text() + "# edited\n")
     proc = snakemake(workdir, "--cores", "1", "-n")
     out = proc.stdout + proc.stderr
-    assert "rule cases" in out and "rule simulate" in out, out
+    for rule in ("cases", "simulate", "analyse", "report", "cohort"):
+        assert f"rule {rule}" in out, out
 
 
 def test_bad_config_is_rejected(tmp_path):

@@ -11,6 +11,12 @@ PATIENTS_DIR = os.path.normpath(config["patients_dir"])
 RESULTS = os.path.normpath(config["results_dir"])
 
 
+# results/cohort/ belongs to the cohort rule: a patient is never called "cohort"
+wildcard_constraints:
+    patient="(?!cohort/)[^/]+",
+    scenario="[^/]+",
+
+
 def _patient_ids():
     wanted = config.get("patients") or []
     found = sorted(
@@ -58,12 +64,20 @@ def patient_files(pid):
     )
 
 
+def sim_files(pid, name):
+    """`name` (summary.json, fields.npz, waveforms.csv) of every scenario of a patient that runs."""
+    return [os.path.join(RESULTS, pid, "sim", sc, name) for sc in scenarios_of(pid)]
+
+
+def qc_image(pid):
+    """The geometry stage's QC render, for patients whose network comes from a segmentation."""
+    return [os.path.join(RESULTS, pid, "geometry", "qc.png")] if pid in geometry_patients() else []
+
+
 def all_targets():
-    out = []
-    for pid in PATIENTS:
-        for sc in scenarios_of(pid):
-            out.append(os.path.join(RESULTS, pid, "sim", sc, "summary.json"))
-    return out
+    """Every patient's report and the cohort report (which pull in everything before them)."""
+    out = [os.path.join(RESULTS, pid, "report.html") for pid in PATIENTS]
+    return out + [os.path.join(RESULTS, "cohort", "report.html")]
 
 
 # ---- geometry stage inputs ----

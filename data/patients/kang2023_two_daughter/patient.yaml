@@ -15,7 +15,7 @@ inlets:
 outlets:
   - {vessel: MCA, kind: windkessel3, R1_dyn_s_cm5: 11600, R2_dyn_s_cm5: 12300, C_cm5_dyn: 7.87e-5, p_out_mmHg: 0}
   - {vessel: ACA, kind: windkessel3, R1_dyn_s_cm5: 17000, R2_dyn_s_cm5: 15750, C_cm5_dyn: 2.92e-4, p_out_mmHg: 0}
-solver: {dz_cm: 0.1, dt_s: 1.6e-5, junction_pressure: static}
+solver: {dz_cm: 0.1, dt_s: 1.6e-5, junction_pressure: static, probe_sampling: step}
 scenarios:
   - {name: mca_stenosis_00, description: "control: no stenosis"}
   - {name: mca_stenosis_25, description: "MCA area reduction 25 % at its origin, length 25 % of the MCA", stenoses: [{vessel: MCA, at: inlet, area_reduction: 0.25, length_fraction: 0.25}]}

@@ -1,7 +1,7 @@
 """Geometry stage: a patient's segmentation (label map, surface) or centerlines -> labelled vessel network.
 
 ``run_geometry(input, out_dir)`` writes ``network.json``, ``vessels.csv`` and ``qc.png`` into out_dir
-(DESIGN.md). Everything is computed before anything is written, and each file is written to a
+(docs/contracts.md). Everything is computed before anything is written, and each file is written to a
 temporary name and renamed, so bad input leaves no partial output. See docs/geometry.md.
 """
 

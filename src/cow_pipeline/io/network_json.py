@@ -1,4 +1,4 @@
-"""`network.json` and `vessels.csv` (DESIGN.md contract), and vessel tables users bring.
+"""`network.json` and `vessels.csv` (docs/contracts.md), and vessel tables users bring.
 
 network.json::
 

@@ -1,16 +1,32 @@
-"""Simulation outputs (DESIGN.md): waveforms.csv, summary.json and fields.npz, written atomically."""
+"""Simulation outputs (docs/formats.md, "Results"): written atomically, read back with their checks.
+
+Write side: `write_results` turns a `SimulationResult` into `waveforms.csv`, `summary.json`,
+`fields.npz` and `case.json`, all in one folder that appears complete or not at all.
+
+Read side: `read_simulation` returns one `SimulationRecord` per result folder, so that analysis and
+reports work from files only and never rerun the solver. A missing, truncated or inconsistent file is an
+`InputError` naming the file and what was expected.
+"""
 
 from __future__ import annotations
 
 import json
+import zipfile
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from ..case import Case
+from ..errors import InputError
 from ..units import MMHG_DYN_CM2
 from .atomic import atomic_dir
+from .jsonfile import read_json
 
 WAVEFORM_COLUMNS = ("vessel", "x_cm", "t_s", "p_mmHg", "q_ml_s", "a_cm2", "u_cm_s")
+RESULT_FILES = ("waveforms.csv", "summary.json", "fields.npz", "case.json")
+SUMMARY_KEYS = ("converged", "cycles", "dt_s", "n_cells", "wall_time_s", "mass_balance_error", "vessels")
+PROBE_ARRAYS = ("t_s", "probe_vessel", "probe_x_cm", "probe_p_dyn_cm2", "probe_q_ml_s", "probe_a_cm2", "dt_s")
 
 
 def summary_dict(result) -> dict:
@@ -30,6 +46,8 @@ def summary_dict(result) -> dict:
         "cycles": int(result.cycles),
         "dt_reductions": int(result.dt_reductions),
         "dt_s": result.dt_s,
+        "probe_dt_s": float(result.t_s[1] - result.t_s[0]) if len(result.t_s) > 1 else result.dt_s,
+        "store_dt_s": float(result.field_t_s[1] - result.field_t_s[0]) if len(result.field_t_s) > 1 else result.dt_s,
         "dx_cm": result.dx_cm,
         "n_cells": int(result.n_cells),
         "wall_time_s": float(result.wall_time_s),
@@ -44,38 +62,187 @@ def summary_dict(result) -> dict:
 
 
 def write_waveforms_csv(path: Path, result) -> None:
-    t = result.t_s
-    rows = []
-    for k, pr in enumerate(result.probes):
-        a = result.probe_a[k]
-        q = result.probe_q[k]
-        block = np.column_stack([np.full_like(t, pr.x_cm), t, result.probe_p[k] / MMHG_DYN_CM2, q, a, q / a])
-        rows.append((pr.vessel, block))
+    """The probe series at the storage interval (every `store_stride`-th probe sample)."""
+    k0 = result.store_stride
+    t = result.t_s[::k0]
     with open(path, "w") as fh:
         fh.write(",".join(WAVEFORM_COLUMNS) + "\n")
-        for name, block in rows:
+        for k, pr in enumerate(result.probes):
+            a = result.probe_a[k, ::k0]
+            q = result.probe_q[k, ::k0]
+            block = np.column_stack([np.full_like(t, pr.x_cm), t, result.probe_p[k, ::k0] / MMHG_DYN_CM2, q, a, q / a])
             for r in block:
-                fh.write(f"{name},{r[0]:.6g},{r[1]:.6g},{r[2]:.6g},{r[3]:.6g},{r[4]:.6g},{r[5]:.6g}\n")
+                fh.write(f"{pr.vessel},{r[0]:.6g},{r[1]:.6g},{r[2]:.6g},{r[3]:.6g},{r[4]:.6g},{r[5]:.6g}\n")
+
+
+def write_npz(path: Path, *, stored: dict, deflated: dict) -> None:
+    """An .npz (np.load reads it) with `stored` arrays uncompressed and `deflated` ones compressed: the
+    float64 probe series compress to only ~80 % and are read on every analysis and report, so they are
+    stored as they are (a plain copy on reading); the float32 fields compress well and are read rarely."""
+    with zipfile.ZipFile(path, "w", allowZip64=True) as zf:
+        for arrays, method in ((stored, zipfile.ZIP_STORED), (deflated, zipfile.ZIP_DEFLATED)):
+            for name, value in arrays.items():
+                info = zipfile.ZipInfo(name + ".npy", date_time=(1980, 1, 1, 0, 0, 0))
+                info.compress_type = method
+                with zf.open(info, "w", force_zip64=True) as fh:
+                    np.lib.format.write_array(fh, np.asanyarray(value), allow_pickle=False)
 
 
 def write_results(out_dir: Path, result, *, case_dict: dict | None = None) -> None:
     """Write the whole result folder; it appears complete or not at all."""
     out_dir = Path(out_dir)
+    # probe series stay float64: at dt = 1.6e-5 s a step changes the pressure by ~4e-6 of its value, and
+    # float32 rounding (6e-8 relative) would put 2 % noise on dP and 0.2 % on wave-intensity peaks
     with atomic_dir(out_dir) as tmp:
         write_waveforms_csv(tmp / "waveforms.csv", result)
         (tmp / "summary.json").write_text(json.dumps(summary_dict(result), indent=1))
         arrays = dict(
-            t_s=result.t_s, probe_vessel=np.array([p.vessel for p in result.probes]),
-            probe_x_cm=np.array([p.x_cm for p in result.probes]), probe_p_dyn_cm2=result.probe_p,
-            probe_q_ml_s=result.probe_q, probe_a_cm2=result.probe_a, node_vessel=result.node_vessel,
+            t_s=result.field_t_s, probe_t_s=result.t_s, probe_vessel=np.array([p.vessel for p in result.probes]),
+            probe_x_cm=np.array([p.x_cm for p in result.probes]),
+            probe_p_dyn_cm2=result.probe_p, probe_q_ml_s=result.probe_q,
+            probe_a_cm2=result.probe_a, node_vessel=result.node_vessel,
             node_x_cm=result.node_x_cm, vessel_names=np.array(result.vessel_names), dt_s=result.dt_s,
         )
+        fields = {}
         if result.field_A is not None:
             # float32: 7 significant digits resolve the smallest sample-to-sample change that wave
             # intensity needs (about 1e-4 of the pressure) and halve the file for large networks
-            arrays["field_a_cm2"] = result.field_A.astype(np.float32)
-            arrays["field_q_ml_s"] = result.field_Q.astype(np.float32)
-            arrays["field_p_dyn_cm2"] = result.field_p.astype(np.float32)
-        np.savez_compressed(tmp / "fields.npz", **arrays)
+            fields = {"field_a_cm2": result.field_A.astype(np.float32),
+                      "field_q_ml_s": result.field_Q.astype(np.float32),
+                      "field_p_dyn_cm2": result.field_p.astype(np.float32)}
+        write_npz(tmp / "fields.npz", stored=arrays, deflated=fields)
         if case_dict is not None:
             (tmp / "case.json").write_text(json.dumps(case_dict, indent=1))
+
+
+# ---------------------------------------------------------------------------------------------
+# Read side
+
+
+@dataclass(frozen=True)
+class SimulationRecord:
+    """One simulation read back from `sim/<scenario>/`: the case that ran, its summary and its probe
+    series (CGS). Probe k is at `probe_x_cm[k]` cm from the from-node of vessel `probe_vessel[k]`;
+    `t_s` are the probe sample times within the last cycle (every solver step when the case ran with
+    `solver.probe_sampling: step`, else every `store_dt_s`)."""
+
+    sim_dir: Path
+    scenario: str
+    case: Case
+    summary: dict
+    t_s: np.ndarray  # (n_t,) s
+    dt_s: float  # the solver's time step
+    probe_vessel: tuple  # (n_probes,) vessel names
+    probe_x_cm: np.ndarray  # (n_probes,) cm from the vessel's from-node
+    p_dyn_cm2: np.ndarray  # (n_probes, n_t)
+    q_ml_s: np.ndarray  # (n_probes, n_t)
+    a_cm2: np.ndarray  # (n_probes, n_t)
+    field_arrays: tuple = field(default=(), repr=False)  # names of the full-field arrays in fields.npz
+
+    @property
+    def period_s(self) -> float:
+        return self.case.period_s
+
+    @property
+    def sample_dt_s(self) -> float:
+        return float(self.t_s[1] - self.t_s[0]) if len(self.t_s) > 1 else self.dt_s
+
+    @property
+    def vessel_names(self) -> list[str]:
+        return [v.name for v in self.case.network.vessels]
+
+    def probes_of(self, vessel: str) -> list[int]:
+        """Probe indices on `vessel`, from its from-node to its to-node."""
+        ks = [k for k, v in enumerate(self.probe_vessel) if v == vessel]
+        return sorted(ks, key=lambda k: self.probe_x_cm[k])
+
+    def nearest_probe(self, vessel: str, x_cm: float) -> int:
+        ks = self.probes_of(vessel)
+        if not ks:
+            raise KeyError(vessel)
+        return min(ks, key=lambda k: abs(self.probe_x_cm[k] - x_cm))
+
+    def midpoint(self, vessel: str) -> int:
+        return self.nearest_probe(vessel, 0.5 * self.case.network.vessel(vessel).length_cm)
+
+    def fields(self) -> dict:
+        """The full fields (every grid node at every stored time), read on demand."""
+        with np.load(self.sim_dir / "fields.npz") as z:
+            return {k: z[k] for k in ("t_s", "node_vessel", "node_x_cm", *self.field_arrays)}
+
+
+def read_simulation(sim_dir) -> SimulationRecord:
+    """Read and check one result folder. InputError (naming the file) if it is not a complete result."""
+    sim_dir = Path(sim_dir)
+    if not sim_dir.is_dir():
+        raise InputError("not a folder; accepted: a simulation result folder (sim/<scenario>/ with "
+                         + ", ".join(RESULT_FILES) + ")", source=str(sim_dir))
+    missing = [f for f in RESULT_FILES if not (sim_dir / f).is_file()]
+    if missing:
+        raise InputError(f"not a simulation result: {', '.join(missing)} missing; a result folder holds "
+                         + ", ".join(RESULT_FILES), source=str(sim_dir / missing[0]))
+    summary = read_json(sim_dir / "summary.json")
+    if not isinstance(summary, dict) or any(k not in summary for k in SUMMARY_KEYS):
+        lost = [k for k in SUMMARY_KEYS if not isinstance(summary, dict) or k not in summary]
+        raise InputError(f"missing keys {', '.join(lost)}; accepted: a summary written by cow-pipeline simulate",
+                         source=str(sim_dir / "summary.json"))
+    case = Case.load(sim_dir / "case.json")
+    npz_path = sim_dir / "fields.npz"
+    try:
+        with open(npz_path, "rb") as fh, np.load(fh) as z:
+            names = set(z.files)
+            lost = [k for k in PROBE_ARRAYS if k not in names]
+            if lost:
+                raise InputError(f"arrays {', '.join(lost)} missing; accepted: fields.npz written by "
+                                 "cow-pipeline simulate", source=str(npz_path))
+            t = np.asarray(z["probe_t_s"] if "probe_t_s" in names else z["t_s"], dtype=float)
+            t_store = np.asarray(z["t_s"], dtype=float)
+            pv = tuple(str(s) for s in z["probe_vessel"])
+            px = np.asarray(z["probe_x_cm"], dtype=float)
+            p = np.asarray(z["probe_p_dyn_cm2"], dtype=float)
+            q = np.asarray(z["probe_q_ml_s"], dtype=float)
+            a = np.asarray(z["probe_a_cm2"], dtype=float)
+            dt = float(z["dt_s"])
+            field_arrays = tuple(k for k in ("field_a_cm2", "field_q_ml_s", "field_p_dyn_cm2") if k in names)
+    except InputError:
+        raise
+    except (zipfile.BadZipFile, EOFError, ValueError, OSError, KeyError) as e:
+        raise InputError(f"unreadable or truncated ({type(e).__name__}: {e}); accepted: fields.npz written by "
+                         "cow-pipeline simulate", source=str(npz_path)) from None
+    shape = (len(pv), len(t))
+    if px.shape != (len(pv),) or p.shape != shape or q.shape != shape or a.shape != shape:
+        raise InputError(f"probe arrays disagree in shape (p {p.shape}, q {q.shape}, A {a.shape}, "
+                         f"{len(pv)} probes, {len(t)} times)", source=str(npz_path))
+    known = {v.name for v in case.network.vessels}
+    strangers = sorted(set(pv) - known)
+    if strangers:
+        raise InputError(f"probes on vessels {strangers} that case.json does not have", source=str(npz_path))
+    _check_waveforms_csv(sim_dir / "waveforms.csv", n_rows=len(pv) * len(t_store))
+    scenario = str(case.metadata.get("scenario") or sim_dir.name)
+    return SimulationRecord(sim_dir=sim_dir, scenario=scenario, case=case, summary=summary, t_s=t, dt_s=dt,
+                            probe_vessel=pv, probe_x_cm=px, p_dyn_cm2=p, q_ml_s=q, a_cm2=a,
+                            field_arrays=field_arrays)
+
+
+def _check_waveforms_csv(path: Path, *, n_rows: int) -> None:
+    """waveforms.csv has the contract's header and one complete row per probe and stored time."""
+    with open(path, "rb") as fh:
+        header = fh.readline().decode("utf-8", "replace").strip()
+        if tuple(header.split(",")) != WAVEFORM_COLUMNS:
+            raise InputError(f"header {header!r}; accepted: {','.join(WAVEFORM_COLUMNS)}", source=str(path))
+        rows = 0
+        last = b""
+        for line in fh:
+            rows += 1
+            last = line
+    if rows != n_rows or (rows and (not last.endswith(b"\n") or last.count(b",") != len(WAVEFORM_COLUMNS) - 1)):
+        raise InputError(f"{rows} data rows where fields.npz implies {n_rows} (probes x stored times): the file "
+                         "is truncated or belongs to another run", source=str(path))
+
+
+def find_simulations(patient_results: Path) -> list[Path]:
+    """The result folders `sim/<scenario>/` under a patient's results, sorted by name."""
+    sim = Path(patient_results) / "sim"
+    if not sim.is_dir():
+        return []
+    return sorted(d for d in sim.iterdir() if d.is_dir() and not d.name.startswith("."))

@@ -1,4 +1,4 @@
-"""Vessel tables (CSV), the DESIGN.md `vessels.csv` contract: one row per vessel.
+"""Vessel tables (CSV), the `vessels.csv` contract of docs/contracts.md: one row per vessel.
 
 Columns: name, label, from, to, length_mm, r_proximal_mm, r_distal_mm; optional taper_k_per_cm
 (checked against the radii), source, tortuosity. Units are mm here and converted to cm on reading.
@@ -82,7 +82,7 @@ def read_vessel_table(path) -> list[dict]:
 
 
 def rows_from_network(net: dict) -> list[dict]:
-    """Vessel rows (CGS) from a network dict (network.json, DESIGN.md), for building cases."""
+    """Vessel rows (CGS) from a network dict (network.json, docs/contracts.md), for building cases."""
     return [{"name": v["name"], "label": v.get("label", ""), "from": str(v["from"]), "to": str(v["to"]),
              "length_cm": float(v["length_mm"]) * MM_CM, "r_proximal_cm": float(v["r_proximal_mm"]) * MM_CM,
              "r_distal_cm": float(v.get("r_distal_mm") or v["r_proximal_mm"]) * MM_CM,

@@ -145,3 +145,12 @@ def taper_coefficients(law: int, f, df_dx, A0, dA0_dx, rho):
     if law > 0:
         return f * dA0_dx / (3.0 * rho), A0 * df_dx / (3.0 * rho)
     return f * dA0_dx / rho, A0 * df_dx / rho
+
+
+@njit(cache=True)
+def wave_speed_array(A, A0, f, law, rho):
+    """`wave_speed` over arrays of equal length (A, A0, f, law per sample) [cm/s]."""
+    out = np.empty(A.shape[0])
+    for i in range(A.shape[0]):
+        out[i] = wave_speed(A[i], A0[i], f[i], law[i], rho)
+    return out

@@ -376,10 +376,11 @@ def run_steps(A, Q, An, Qn, nsteps, dt, rho, off, nn, dx, seg_law, seg_p0, krc, 
               invA0, f, dA0, df, bco, sqA0, t1, t2, invA0h, bcoh, sqA0h, t1h, t2h,
               total_pressure, jptr, jend, loss_a, loss_b, loss_c, xprev,
               bend, bcode, bpar, bstate, bwave, bqsum, bpsum,
-              probe_i, probe_w, store_every, probe_A, probe_Q, field_A, field_Q, store_fields,
+              probe_i, probe_w, probe_every, store_every, probe_A, probe_Q, field_A, field_Q, store_fields,
               tol, maxit, cfl_every, status, fstatus):
-    """Advance `nsteps` steps of size dt from the state (A, Q). Samples are taken at steps that are
-    multiples of `store_every` (before stepping), so a cycle gives nsteps / store_every samples."""
+    """Advance `nsteps` steps of size dt from the state (A, Q). Probe samples are taken at steps that are
+    multiples of `probe_every`, field samples at multiples of `store_every` (before stepping), so a cycle
+    gives nsteps / probe_every probe samples and nsteps / store_every field samples."""
     ne_max = 1
     for jn in range(jptr.shape[0] - 1):
         ne_max = max(ne_max, jptr[jn + 1] - jptr[jn])
@@ -415,13 +416,15 @@ def run_steps(A, Q, An, Qn, nsteps, dt, rho, off, nn, dx, seg_law, seg_p0, krc, 
             interior[i] = i > off[s] and i < off[s] + nn[s] - 1
             half_valid[i] = i < off[s] + nn[s] - 1
     for step in range(nsteps):
-        if step % store_every == 0:
-            k = step // store_every
+        if step % probe_every == 0:
+            k = step // probe_every
             for p in range(probe_i.shape[0]):
                 i = probe_i[p]
                 w = probe_w[p]
                 probe_A[p, k] = (1.0 - w) * A[i] + w * A[i + 1]
                 probe_Q[p, k] = (1.0 - w) * Q[i] + w * Q[i + 1]
+        if step % store_every == 0:
+            k = step // store_every
             if store_fields:
                 for i in range(A.shape[0]):
                     field_A[k, i] = A[i]

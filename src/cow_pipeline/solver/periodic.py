@@ -20,11 +20,13 @@ class SimulationResult:
     """The last cycle at the stored resolution, plus the run's figures."""
 
     case_name: str
-    t_s: np.ndarray  # (n_store,) times of the samples within the last cycle, from 0
+    t_s: np.ndarray  # (n_probe_samples,) times of the probe samples within the last cycle, from 0
     probes: list  # grid.Probe
-    probe_p: np.ndarray  # (n_probes, n_store) dyn/cm^2
+    probe_p: np.ndarray  # (n_probes, n_probe_samples) dyn/cm^2
     probe_q: np.ndarray  # ml/s
     probe_a: np.ndarray  # cm^2
+    field_t_s: np.ndarray  # (n_store,) times of the field samples (every store_dt_s)
+    store_stride: int  # probe samples per stored sample: t_s[::store_stride] == field_t_s
     field_A: np.ndarray | None  # (n_store, n_nodes)
     field_Q: np.ndarray | None
     field_p: np.ndarray | None  # dyn/cm^2
@@ -93,6 +95,9 @@ class Simulation:
         self.n_store = n_store
         self.store_every = store_every
         self.nsteps = n_store * store_every
+        # probes at every step for wave intensity (solver.probe_sampling = step), else with the fields
+        self.probe_every = 1 if s.probe_sampling == "step" else store_every
+        self.n_probe = self.nsteps // self.probe_every
         self.dt = T / self.nsteps
         # prescribed waveforms sampled at every step of the cycle (t^0 .. t^nsteps)
         t = np.arange(self.nsteps + 1) * self.dt
@@ -125,8 +130,8 @@ class Simulation:
         bstate = self.bstate_init.copy()
         xprev = self.xprev_init.copy()
         npb = len(g.probes)
-        probe_A = np.zeros((npb, self.n_store))
-        probe_Q = np.zeros((npb, self.n_store))
+        probe_A = np.zeros((npb, self.n_probe))
+        probe_Q = np.zeros((npb, self.n_probe))
         NT = g.n_nodes_total
         field_A = np.zeros((self.n_store, NT)) if store_fields else np.zeros((1, 1))
         field_Q = np.zeros((self.n_store, NT)) if store_fields else np.zeros((1, 1))
@@ -162,7 +167,7 @@ class Simulation:
             kernels.run_steps(A, Q, An, Qn, self.nsteps, self.dt, g.rho, g.off, g.nn, g.dx, g.seg_law, g.seg_p0,
                               g.krc, g.krs, g.invA0, g.f, g.dA0, g.df, g.bco, g.sqA0, g.t1, g.t2, g.invA0h, g.bcoh, g.sqA0h,
                               g.t1h, g.t2h, s.junction_pressure == "total", g.jptr, g.jend, g.loss_a, g.loss_b, g.loss_c, xprev, g.bend, g.bcode,
-                              g.bpar, bstate, self.bwave, bqsum, bpsum, pi, pw, self.store_every, probe_A,
+                              g.bpar, bstate, self.bwave, bqsum, bpsum, pi, pw, self.probe_every, self.store_every, probe_A,
                               probe_Q, field_A, field_Q, store_fields, s.newton_tol_rel, s.newton_max_iter,
                               s.cfl_check_every, status, fstatus)
             cycles = cycle
@@ -189,7 +194,9 @@ class Simulation:
         dx_by_vessel = {v.name: float(g.dx[g.seg_of_vessel[i][0]]) for i, v in enumerate(vessels)}
         return SimulationResult(
             case_name=case.name,
-            t_s=np.arange(self.n_store) * self.store_every * self.dt,
+            t_s=np.arange(self.n_probe) * self.probe_every * self.dt,
+            field_t_s=np.arange(self.n_store) * self.store_every * self.dt,
+            store_stride=self.store_every // self.probe_every,
             probes=g.probes, probe_p=p, probe_q=probe_Q.copy(), probe_a=probe_A.copy(),
             field_A=field_A if store_fields else None, field_Q=field_Q if store_fields else None,
             field_p=self._field_pressure(field_A) if store_fields else None,

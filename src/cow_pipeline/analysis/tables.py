@@ -1,0 +1,79 @@
+"""The tidy tables of a patient's analysis, built from result records only (no solver, no plotting).
+
+* `metrics`: one row per scenario and vessel, a column per metric (analysis/metrics.py, METRICS).
+* `wia[scenario]`: one row per vessel, probe position and wave (FCW, FEW, BCW, BEW): peak dI [W/m^2],
+  peak dI/dt^2 [W/m^2/s^2], time of the peak, energy [J/m^2/s^2], and the two wave speeds at that probe.
+* `sweep`: one row per scenario, vessel and metric: the metric against the swept area reduction, with
+  its change relative to the control scenario (area reduction 0, else the least reduced scenario).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from ..io.results import SimulationRecord
+from .metrics import METRICS, scenario_metrics
+from .wave_intensity import WAVES, site_wave_intensity, wave_summary
+
+SWEEP_METRICS = tuple(m.name for m in METRICS if not m.name.startswith("stenosis_"))
+
+
+@dataclass(frozen=True)
+class PatientAnalysis:
+    metrics: pd.DataFrame
+    wia: dict  # scenario -> DataFrame
+    sweep: pd.DataFrame
+
+
+def position_name(x_cm: float, length_cm: float) -> str:
+    """inlet / q1 / mid / q3 / outlet for the named probe positions, else 'x=<cm>'."""
+    for frac, name in ((0.0, "inlet"), (0.25, "q1"), (0.5, "mid"), (0.75, "q3"), (1.0, "outlet")):
+        if abs(x_cm - frac * length_cm) < 1e-6:
+            return name
+    return f"x={x_cm:g}cm"
+
+
+def record_wave_intensity(rec: SimulationRecord, probe: int):
+    """Separated wave intensity at one probe of a record."""
+    v = rec.case.network.vessel(rec.probe_vessel[probe])
+    return site_wave_intensity(v, float(rec.probe_x_cm[probe]), rec.p_dyn_cm2[probe], rec.q_ml_s[probe],
+                               rec.a_cm2[probe], rec.case.blood.density_g_cm3, rec.sample_dt_s)
+
+
+def wia_table(rec: SimulationRecord) -> pd.DataFrame:
+    rows = []
+    for v in rec.case.network.vessels:
+        for k in rec.probes_of(v.name):
+            wi = record_wave_intensity(rec, k)
+            c_model = float(np.mean(wi.c_cm_s))
+            for w, s in wave_summary(wi).items():
+                rows.append({"scenario": rec.scenario, "vessel": v.name, "x_cm": float(rec.probe_x_cm[k]),
+                             "position": position_name(float(rec.probe_x_cm[k]), v.length_cm), "wave": w,
+                             **s, "c_model_cm_s": c_model, "c_ss_cm_s": wi.c_ss_cm_s,
+                             "sample_dt_s": wi.dt_s})
+    return pd.DataFrame(rows)
+
+
+def sweep_table(metrics: pd.DataFrame) -> pd.DataFrame:
+    long = metrics.melt(id_vars=["scenario", "vessel", "label", "area_reduction"], value_vars=list(SWEEP_METRICS),
+                        var_name="metric", value_name="value")
+    control = metrics["area_reduction"].min()
+    ref = (long[long["area_reduction"] == control].drop_duplicates(["vessel", "metric"])
+           .set_index(["vessel", "metric"])["value"])
+    base = long.set_index(["vessel", "metric"]).index.map(ref)
+    long["control_value"] = np.asarray(base, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        long["change_vs_control"] = (long["value"] - long["control_value"]) / long["control_value"].abs()
+    return long.sort_values(["vessel", "metric", "area_reduction"]).reset_index(drop=True)
+
+
+def analyse_patient(records: list[SimulationRecord]) -> PatientAnalysis:
+    metrics = pd.DataFrame([row for rec in records for row in scenario_metrics(rec)])
+    wia = {rec.scenario: wia_table(rec) for rec in records}
+    return PatientAnalysis(metrics=metrics, wia=wia, sweep=sweep_table(metrics))
+
+
+__all__ = ["PatientAnalysis", "analyse_patient", "wia_table", "sweep_table", "record_wave_intensity", "WAVES"]

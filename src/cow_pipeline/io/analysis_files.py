@@ -1,0 +1,38 @@
+"""Analysis outputs (docs/formats.md, "Analysis"): `analysis/metrics.csv`, `analysis/sweep.csv` and
+`analysis/<scenario>/wia.csv`, written in one atomic step; and the metrics table read back."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+
+from ..errors import InputError
+from .atomic import atomic_dir
+
+METRICS_ID_COLUMNS = ("scenario", "vessel", "label", "area_reduction", "x_cm")
+
+
+def write_analysis(out_dir: Path, analysis) -> None:
+    with atomic_dir(Path(out_dir)) as tmp:
+        analysis.metrics.to_csv(tmp / "metrics.csv", index=False, float_format="%.6g")
+        analysis.sweep.to_csv(tmp / "sweep.csv", index=False, float_format="%.6g")
+        for scenario, table in analysis.wia.items():
+            (tmp / scenario).mkdir()
+            table.to_csv(tmp / scenario / "wia.csv", index=False, float_format="%.6g")
+
+
+def read_metrics(path: Path) -> pd.DataFrame:
+    """analysis/metrics.csv with its columns checked; InputError naming the file otherwise."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError("file not found; run `cow-pipeline analyse` first", source=str(path))
+    try:
+        df = pd.read_csv(path)
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as e:
+        raise InputError(f"not a readable CSV ({e})", source=str(path)) from None
+    lost = [c for c in METRICS_ID_COLUMNS if c not in df.columns]
+    if lost:
+        raise InputError(f"columns {', '.join(lost)} missing; accepted: metrics.csv written by cow-pipeline "
+                         "analyse", source=str(path))
+    return df

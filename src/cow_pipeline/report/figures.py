@@ -1,0 +1,239 @@
+"""Every figure of the reports (the one plotting module): matplotlib, off-screen, PNG.
+
+Each function draws from result records (io/results.py) and analysis tables (analysis/), writes one
+PNG and returns its path. Axes carry units; legends name the scenarios.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import networkx as nx  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ..analysis.metrics import METRIC_UNITS, METRICS  # noqa: E402
+from ..analysis.tables import record_wave_intensity  # noqa: E402
+from ..analysis.wave_intensity import WAVE_NAMES, WAVES  # noqa: E402
+from ..io.atomic import atomic_path  # noqa: E402
+from ..units import MMHG_DYN_CM2  # noqa: E402
+
+DPI = 90
+WAVE_COLOURS = {"FCW": "#c0392b", "FEW": "#2471a3", "BCW": "#e67e22", "BEW": "#17a589"}
+POSITIONS = ((0.0, "inlet"), (0.5, "midpoint"), (1.0, "outlet"))
+METRIC_DOC = {m.name: m.doc.split(" (")[0] for m in METRICS}
+
+
+def _save(fig, path: Path) -> Path:
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=DPI, format="png")
+    plt.close(fig)
+    return path
+
+
+def _store_stride(rec) -> int:
+    """Plot at about 1 ms: a probe series at every solver step has ~70 000 samples per cycle."""
+    return max(1, int(round(1e-3 / rec.sample_dt_s)))
+
+
+def _scenario_colours(names):
+    cmap = plt.get_cmap("viridis")
+    n = max(len(names) - 1, 1)
+    return {s: cmap(0.9 * i / n) for i, s in enumerate(names)}
+
+
+def layered_layout(g, roots) -> dict:
+    """Node positions in layers by graph distance from the inlets (x), spread within each layer (y) in
+    the order of their neighbours in the previous layer, so a tree reads left to right without crossings."""
+    depth = {}
+    frontier = [r for r in roots if r in g]
+    for r in frontier:
+        depth[r] = 0
+    while frontier:
+        nxt = []
+        for n in frontier:
+            for m in sorted(g.neighbors(n)):
+                if m not in depth:
+                    depth[m] = depth[n] + 1
+                    nxt.append(m)
+        frontier = nxt
+    for n in g.nodes:  # nodes no inlet reaches (Case.validate refuses these; keep the plot total)
+        depth.setdefault(n, 0)
+    pos = {}
+    for d in range(max(depth.values()) + 1):
+        layer = [n for n in g.nodes if depth[n] == d]
+        prev = [pos[m][1] for n in layer for m in g.neighbors(n) if m in pos]
+        key = {n: np.mean([pos[m][1] for m in g.neighbors(n) if m in pos] or [0.0]) for n in layer}
+        layer.sort(key=lambda n: (key[n], n))
+        span = max(len(layer) - 1, 1)
+        centre = float(np.mean(prev)) if prev else 0.0
+        for i, n in enumerate(layer):
+            pos[n] = (float(d), centre + (i - 0.5 * (len(layer) - 1)) * 2.0 / span if len(layer) > 1 else centre)
+    return pos
+
+
+def network_schematic(case, path: Path) -> Path:
+    """The vessel graph: nodes (inlets, outlets, junctions) and vessels labelled with name, length and radius."""
+    g = nx.MultiGraph()
+    for v in case.network.vessels:
+        g.add_edge(v.from_node, v.to_node, key=v.name, vessel=v)
+    inlets = {b.node for b in case.inlets}
+    outlets = {b.node for b in case.boundaries if b.node not in inlets}
+    pos = layered_layout(nx.Graph(g), sorted(inlets))
+    n = g.number_of_edges()
+    fig, ax = plt.subplots(figsize=(min(4.0 + 1.8 * max(x for x, _ in pos.values()), 13), 4.5 + 0.15 * n))
+    for (a, b, key, d) in g.edges(keys=True, data=True):
+        v = d["vessel"]
+        (x0, y0), (x1, y1) = pos[a], pos[b]
+        r_mm = 10 * 0.5 * (v.r_proximal_cm + v.r_distal_cm)
+        ax.plot([x0, x1], [y0, y1], "-", color="#b03a2e" if v.stenoses else "#34495e", lw=1.0 + 2.0 * r_mm,
+                alpha=0.8, solid_capstyle="round")
+        ax.annotate("", xy=(x0 + 0.55 * (x1 - x0), y0 + 0.55 * (y1 - y0)),
+                    xytext=(x0 + 0.45 * (x1 - x0), y0 + 0.45 * (y1 - y0)),
+                    arrowprops=dict(arrowstyle="->", color="white", lw=1.2))
+        lesion = "".join(f"\n{100 * s.area_reduction:.0f} % stenosis ({s.at})" for s in v.stenoses
+                         if s.area_reduction > 0)
+        ax.text(0.5 * (x0 + x1), 0.5 * (y0 + y1), f"{v.name}\n{10 * v.length_cm:.0f} mm, r {r_mm:.2f} mm{lesion}",
+                fontsize=7.5, ha="center", va="center",
+                bbox=dict(boxstyle="round,pad=0.2", fc="white", ec="#aab7b8", alpha=0.9))
+    for node, (x, y) in pos.items():
+        kind = "inlet" if node in inlets else "outlet" if node in outlets else "junction"
+        colour = {"inlet": "#1e8449", "outlet": "#7d3c98", "junction": "#566573"}[kind]
+        ax.plot(x, y, "o", ms=9 if kind != "junction" else 6, color=colour, zorder=3)
+        if kind != "junction":
+            b = case.boundary_at(node)
+            ax.annotate(f"{kind}: {b.kind}", (x, y), textcoords="offset points", xytext=(6, -12), fontsize=7,
+                        color=colour)
+    ax.set_title(f"{case.name.split('/')[0]}: vessel network, {len(case.network.vessels)} vessels\n"
+                 "arrows point from x = 0 to x = L; line width grows with the radius", fontsize=9)
+    ax.set_axis_off()
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def pressure_flow_positions(rec, path: Path) -> Path:
+    """Pressure and flow over the last cycle at each vessel's inlet, midpoint and outlet (one scenario)."""
+    vessels = rec.vessel_names
+    st = _store_stride(rec)
+    fig, axes = plt.subplots(len(vessels), 2, figsize=(10, 2.1 * len(vessels) + 0.6), squeeze=False, sharex=True)
+    t = rec.t_s[::st]
+    for i, name in enumerate(vessels):
+        L = rec.case.network.vessel(name).length_cm
+        for frac, label in POSITIONS:
+            k = rec.nearest_probe(name, frac * L)
+            lab = f"{label} (x = {rec.probe_x_cm[k]:.1f} cm)"
+            axes[i, 0].plot(t, rec.p_dyn_cm2[k, ::st] / MMHG_DYN_CM2, label=lab)
+            axes[i, 1].plot(t, rec.q_ml_s[k, ::st], label=lab)
+        axes[i, 0].set_ylabel(f"{name}\np [mmHg]")
+        axes[i, 1].set_ylabel("q [ml/s]")
+        axes[i, 1].legend(fontsize=7, loc="upper right")
+        for ax in axes[i]:
+            ax.grid(alpha=0.3)
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s] (last cycle)")
+    fig.suptitle(f"Pressure and flow along each vessel, scenario {rec.scenario}", fontsize=10)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def scenario_overlays(records, path: Path) -> Path:
+    """Midpoint pressure and flow of every vessel, one line per scenario."""
+    vessels = records[0].vessel_names
+    colours = _scenario_colours([r.scenario for r in records])
+    fig, axes = plt.subplots(len(vessels), 2, figsize=(10, 2.1 * len(vessels) + 0.6), squeeze=False, sharex=True)
+    for rec in records:
+        st = _store_stride(rec)
+        for i, name in enumerate(vessels):
+            k = rec.midpoint(name)
+            axes[i, 0].plot(rec.t_s[::st], rec.p_dyn_cm2[k, ::st] / MMHG_DYN_CM2, color=colours[rec.scenario],
+                            label=rec.scenario)
+            axes[i, 1].plot(rec.t_s[::st], rec.q_ml_s[k, ::st], color=colours[rec.scenario], label=rec.scenario)
+    for i, name in enumerate(vessels):
+        axes[i, 0].set_ylabel(f"{name} (mid)\np [mmHg]")
+        axes[i, 1].set_ylabel("q [ml/s]")
+        for ax in axes[i]:
+            ax.grid(alpha=0.3)
+    axes[0, 1].legend(fontsize=7, loc="upper right", title="scenario", title_fontsize=7)
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s] (last cycle)")
+    fig.suptitle("Midpoint pressure and flow across scenarios", fontsize=10)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def wave_intensity_grid(records, path: Path) -> Path:
+    """Separated wave intensity dI/dt^2 at each vessel's midpoint: rows vessels, columns scenarios."""
+    vessels = records[0].vessel_names
+    ns = len(records)
+    fig, axes = plt.subplots(len(vessels), ns, figsize=(max(2.6 * ns + 1.2, 8.0), 2.0 * len(vessels) + 0.9), squeeze=False,
+                             sharex=True, sharey="row")
+    for j, rec in enumerate(records):
+        for i, name in enumerate(vessels):
+            wi = record_wave_intensity(rec, rec.midpoint(name))
+            ax = axes[i, j]
+            for w in WAVES:
+                ax.plot(wi.t_s, wi.wave_series(w) * wi.per_dt2 / 1e3, color=WAVE_COLOURS[w], lw=0.9,
+                        label=f"{w} ({WAVE_NAMES[w]})")
+            ax.axhline(0, color="k", lw=0.5)
+            ax.grid(alpha=0.3)
+            if i == 0:
+                ax.set_title(rec.scenario, fontsize=8)
+            if j == 0:
+                ax.set_ylabel(f"{name} (mid)\ndI/dt² [kW/m²/s²]", fontsize=8)
+            if i == len(vessels) - 1:
+                ax.set_xlabel("t [s]")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=7.5, frameon=False)
+    fig.suptitle("Separated wave intensity at the vessel midpoints (forward dI+ > 0, backward dI- < 0), "
+                 f"sampled every {records[0].sample_dt_s * 1e3:.3g} ms", fontsize=9)
+    fig.tight_layout(rect=(0, 0.04, 1, 1))
+    return _save(fig, path)
+
+
+def metrics_vs_area_reduction(metrics, path: Path) -> Path:
+    """Mean pressure, mean flow, flow share and pulsatility index against stenosis area reduction."""
+    panels = (("p_mean_mmHg", "mean pressure [mmHg]"), ("q_mean_ml_s", "mean flow [ml/s]"),
+              ("flow_share", "share of total inflow [-]"), ("pulsatility_index", "pulsatility index [-]"))
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7))
+    for ax, (col, label) in zip(axes.flat, panels):
+        for name, grp in metrics.groupby("vessel", sort=False):
+            g = grp.sort_values("area_reduction")
+            ax.plot(100 * g["area_reduction"], g[col], "o-", ms=4, label=name)
+        ax.set_xlabel("stenosis area reduction [%]")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=7, ncol=2, title="vessel (midpoint)", title_fontsize=7)
+    fig.suptitle("Metrics against area reduction (thesis figure 6.13)", fontsize=10)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def cohort_distributions(summary, path: Path, metrics=("p_mean_mmHg", "q_mean_ml_s", "pulsatility_index",
+                                                       "flow_share")) -> Path:
+    """Distribution of key metrics across patients and scenarios, per vessel label."""
+    labels = sorted(summary["label"].fillna(summary["vessel"]).unique())
+    fig, axes = plt.subplots(len(metrics), 1, figsize=(max(8, 0.55 * len(labels) + 2), 2.6 * len(metrics)),
+                             squeeze=False)
+    key = summary["label"].fillna(summary["vessel"])
+    lesion = summary["area_reduction"] > 0
+    rng = np.random.default_rng(0)
+    for ax, col in zip(axes[:, 0], metrics):
+        data = [summary.loc[key == lab, col].dropna().to_numpy() for lab in labels]
+        ax.boxplot([d if len(d) else [np.nan] for d in data], tick_labels=labels, showfliers=False)
+        for i, lab in enumerate(labels):
+            for sel, colour, name in ((~lesion, "#2471a3", "no stenosis"), (lesion, "#c0392b", "with a stenosis")):
+                d = summary.loc[(key == lab) & sel, col].dropna().to_numpy()
+                ax.plot(i + 1 + 0.1 * rng.standard_normal(len(d)), d, ".", color=colour, alpha=0.7, ms=5,
+                        label=name if i == 0 else None)
+        ax.set_ylabel(f"{METRIC_DOC[col]}\n[{METRIC_UNITS[col]}]", fontsize=8)
+        ax.grid(alpha=0.3, axis="y")
+        ax.tick_params(axis="x", labelrotation=45, labelsize=7)
+    axes[0, 0].legend(fontsize=7, loc="best")
+    fig.suptitle(f"Key metrics across {summary['patient'].nunique()} patients and their scenarios "
+                 "(vessel midpoints; dots = one scenario of one patient)", fontsize=10)
+    fig.tight_layout()
+    return _save(fig, path)

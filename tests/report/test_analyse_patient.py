@@ -1,0 +1,87 @@
+"""`cow-pipeline analyse` and `report` on a simulated thesis patient: the tables, the stenosis pressure
+drop against Young and Tsai's loss computed here from the case's own numbers, and the report's content."""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from cow_pipeline.io.results import read_simulation
+
+from .conftest import PATIENT, SCENARIOS
+
+RHO, MU = 1.06, 0.0488  # the patient's blood (patient.yaml)
+
+
+def test_metrics_table_is_tidy_and_complete(results_root):
+    m = pd.read_csv(results_root / PATIENT.name / "analysis" / "metrics.csv")
+    assert len(m) == len(SCENARIOS) * 3  # ICA, MCA, ACA
+    assert not m.duplicated(["scenario", "vessel"]).any()
+    for sc in SCENARIOS:
+        g = m[m["scenario"] == sc].set_index("vessel")
+        # mass: the daughters' mean flows add up to the ICA's, and the ICA carries the whole inflow
+        assert g.loc["MCA", "q_mean_ml_s"] + g.loc["ACA", "q_mean_ml_s"] == pytest.approx(g.loc["ICA", "q_mean_ml_s"],
+                                                                                           rel=1e-3)
+        assert g.loc["ICA", "flow_share"] == pytest.approx(1.0, rel=1e-3)
+    sweep = pd.read_csv(results_root / PATIENT.name / "analysis" / "sweep.csv")
+    mca = sweep[(sweep["vessel"] == "MCA") & (sweep["metric"] == "q_mean_ml_s")].set_index("area_reduction")
+    assert mca.loc[0.9, "change_vs_control"] < -0.4  # thesis 6.4: MCA flow falls steeply at 90 %
+    assert mca.loc[0.0, "change_vs_control"] == 0.0
+
+
+def test_stenosis_pressure_drop_is_the_young_tsai_loss(results_root):
+    """With static-pressure junctions (this patient), the ICA-end to MCA-inlet pressure difference is the
+    lesion's loss at every step; its cycle mean is the mean of (6.1) over the MCA inlet flow (the
+    inertance term averages to zero over a period)."""
+    rec = read_simulation(results_root / PATIENT.name / "sim" / "mca_stenosis_90")
+    mca = rec.case.network.vessel("MCA")
+    s = mca.stenoses[0]
+    q = rec.q_ml_s[rec.probes_of("MCA")[0]]
+    rp, ls = mca.r_proximal_cm, s.length_fraction * mca.length_cm
+    ap = math.pi * rp**2
+    ratio = 1.0 / (1.0 - s.area_reduction)
+    kv = 16.0 * (ls / rp) * ratio**2
+    loss = MU * kv / (2 * math.pi * rp**3) * q + RHO * 1.52 / (2 * ap**2) * (ratio - 1.0) ** 2 * q * np.abs(q)
+    expected_mmHg = float(loss.mean()) / 1333.22
+    m = pd.read_csv(results_root / PATIENT.name / "analysis" / "metrics.csv").set_index(["scenario", "vessel"])
+    got = m.loc[("mca_stenosis_90", "MCA"), "stenosis_dp_mmHg"]
+    print(f"stenosis drop {got:.4f} mmHg, Young-Tsai mean {expected_mmHg:.4f} mmHg")
+    assert got == pytest.approx(expected_mmHg, rel=5e-3)
+    assert 0 < m.loc[("mca_stenosis_90", "MCA"), "stenosis_pressure_ratio"] < 1
+    assert math.isnan(m.loc[("mca_stenosis_00", "MCA"), "stenosis_dp_mmHg"])
+
+
+def test_wia_table_has_every_probe_and_wave(results_root):
+    rec = read_simulation(results_root / PATIENT.name / "sim" / "mca_stenosis_00")
+    w = pd.read_csv(results_root / PATIENT.name / "analysis" / "mca_stenosis_00" / "wia.csv")
+    assert len(w) == 4 * len(rec.probe_vessel)
+    assert set(w["wave"]) == {"FCW", "FEW", "BCW", "BEW"}
+    assert (w.loc[w["wave"].str[0] == "F", "peak_W_m2"] >= 0).all()
+    assert (w.loc[w["wave"].str[0] == "B", "peak_W_m2"] <= 0).all()
+    # dI is per sampling interval (the solver step): dI/dt^2 = dI / dt^2 exactly
+    np.testing.assert_allclose(w["peak_W_m2_s2"], w["peak_W_m2"] / w["sample_dt_s"] ** 2, rtol=1e-5)
+    assert np.allclose(w["sample_dt_s"], rec.dt_s)
+
+
+def test_report_is_self_contained_and_states_its_inputs(results_root):
+    html = (results_root / PATIENT.name / "report.html").read_text()
+    assert len(html) < 5e6
+    # nothing is fetched: every src is a data: URI, no script, no link to a stylesheet
+    srcs = re.findall(r'src="([^"]*)"', html)
+    assert srcs and all(s.startswith("data:image/png;base64,") for s in srcs)
+    assert "<script" not in html and "<link" not in html and "http://" not in html.replace(
+        "http-equiv", "")
+    assert "https://" not in html
+    # inputs with their SHA-256 and the cases that ran
+    import hashlib
+    digest = hashlib.sha256((PATIENT / "patient.yaml").read_bytes()).hexdigest()
+    assert digest in html
+    for sc in SCENARIOS:
+        assert sc in html
+    for figure in ("Vessel network", "Pressure and flow along each vessel", "Scenarios compared",
+                   "Separated wave intensity", "Metrics against area reduction"):
+        assert figure in html

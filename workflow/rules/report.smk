@@ -1,0 +1,58 @@
+# report: a patient's results -> report.html (self-contained) and figures/*.png (also in `snakemake --report`).
+# cohort: every patient's analysis -> results/cohort/{summary.csv, report.html}.
+
+
+rule report:
+    input:
+        analysis=os.path.join(RESULTS, "{patient}", "analysis"),
+        summaries=lambda wc: sim_files(wc.patient, "summary.json"),
+        geometry=lambda wc: qc_image(wc.patient),
+        files=lambda wc: patient_files(wc.patient),
+    output:
+        html=os.path.join(RESULTS, "{patient}", "report.html"),
+        figures=report(
+            directory(os.path.join(RESULTS, "{patient}", "figures")),
+            patterns=["{name}.png"],
+            caption="../report/patient_figures.rst",
+            category="Patients",
+            subcategory="{patient}",
+        ),
+    conda:
+        "../envs/cow_pipeline.yaml"
+    log:
+        os.path.join(RESULTS, "{patient}", "logs", "report.log"),
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=10,
+    params:
+        cow=COW,
+        results=lambda wc, output: os.path.dirname(output.html),
+        patient_dir=lambda wc: os.path.join(PATIENTS_DIR, wc.patient),
+    shell:
+        "{params.cow} report {params.results} --out {output.html} --patient-dir {params.patient_dir} > {log} 2>&1"
+
+
+rule cohort:
+    input:
+        analyses=expand(os.path.join(RESULTS, "{patient}", "analysis"), patient=list(PATIENTS)),
+        reports=expand(os.path.join(RESULTS, "{patient}", "report.html"), patient=list(PATIENTS)),
+    output:
+        summary=os.path.join(RESULTS, "cohort", "summary.csv"),
+        html=report(os.path.join(RESULTS, "cohort", "report.html"), caption="../report/cohort.rst",
+                    category="Cohort"),
+    conda:
+        "../envs/cow_pipeline.yaml"
+    log:
+        os.path.join(RESULTS, "logs", "cohort.log"),
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=10,
+    params:
+        cow=COW,
+        results=lambda wc, output: os.path.dirname(os.path.dirname(output.summary)),
+        patients=" ".join(PATIENTS),
+        out=lambda wc, output: os.path.dirname(output.summary),
+    shell:
+        "{params.cow} cohort {params.results} --out {params.out} --patients {params.patients} > {log} 2>&1"
