@@ -175,8 +175,10 @@ def wave_intensity_grid(records, path: Path) -> Path:
         for i, name in enumerate(vessels):
             wi = record_wave_intensity(rec, rec.midpoint(name))
             ax = axes[i, j]
+            # ~4000 points a line: tens of thousands of samples per cycle only blur the drawn line
+            st = max(1, len(wi.t_s) // 4000)
             for w in WAVES:
-                ax.plot(wi.t_s, wi.wave_series(w) * wi.per_dt2 / 1e3, color=WAVE_COLOURS[w], lw=0.9,
+                ax.plot(wi.t_s[::st], wi.wave_series(w)[::st] * wi.per_dt2 / 1e3, color=WAVE_COLOURS[w], lw=1.0,
                         label=f"{w} ({WAVE_NAMES[w]})")
             ax.axhline(0, color="k", lw=0.5)
             ax.grid(alpha=0.3)

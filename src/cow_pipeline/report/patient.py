@@ -74,6 +74,24 @@ def make_figures(patient_results: Path, records, metrics, fig_dir: Path) -> list
     return out
 
 
+def _wia_midpoints(wia: pd.DataFrame, order: dict) -> pd.DataFrame:
+    """One row per scenario and vessel: each wave's peak dI/dt^2 with its time, energy, and both wave speeds."""
+    mid = wia[wia["position"] == "mid"]
+    rows = []
+    for (sc, vessel), g in mid.groupby(["scenario", "vessel"], sort=False):
+        w = g.set_index("wave")
+        row = {"scenario": sc, "vessel": vessel, "c model [m/s]": w["c_model_cm_s"].iloc[0] / 100,
+               "c sum-of-squares [m/s]": w["c_ss_cm_s"].iloc[0] / 100}
+        for wave in ("FCW", "FEW", "BCW", "BEW"):
+            pk, t = w.loc[wave, "peak_W_m2_s2"], w.loc[wave, "t_peak_s"]
+            row[f"{wave} peak [kW/m²/s²] at t [s]"] = f"{pk / 1e3:.4g} at {t:.3f}" if pk else "0"
+            row[f"{wave} energy [kJ/m²/s²]"] = w.loc[wave, "energy_J_m2_s2"] / 1e3
+        rows.append(row)
+    out = pd.DataFrame(rows)
+    return out.sort_values(["scenario", "vessel"], key=lambda s: s.map(order) if s.name == "scenario" else s,
+                           kind="stable")
+
+
 def _glance(metrics: pd.DataFrame) -> tuple[pd.DataFrame, str]:
     control = metrics.sort_values("area_reduction")["scenario"].iloc[0]
     base = metrics[metrics["scenario"] == control].set_index("vessel")
@@ -115,10 +133,7 @@ def _render(patient_results, records, metrics, wia, order, figs, patient_dir) ->
     glance, control = _glance(metrics)
     meta = records[0].case.metadata
     patient = str(meta.get("patient") or patient_results.name)
-    mid = wia[wia["position"] == "mid"][["scenario", "vessel", "wave", "peak_W_m2", "peak_W_m2_s2", "t_peak_s",
-                                         "energy_J_m2_s2", "c_model_cm_s", "c_ss_cm_s"]]
-    mid = mid.sort_values(["scenario", "vessel"], key=lambda s: s.map(order) if s.name == "scenario" else s,
-                          kind="stable")
+    mid = _wia_midpoints(wia, order)
     solver_rows = [{"scenario": r.scenario, "converged": "yes" if r.summary["converged"] else "NO",
                     "cycles": r.summary["cycles"], "dt [s]": r.summary["dt_s"],
                     "probe sampling [ms]": 1e3 * r.sample_dt_s, "cells": r.summary["n_cells"],
@@ -141,7 +156,7 @@ def _render(patient_results, records, metrics, wia, order, figs, patient_dir) ->
         figures=[{"key": f.key, "title": f.title, "caption": f.caption, "data_uri": data_uri(f.path)} for f in figs],
         metric_doc="; ".join(f"{m.name} [{m.unit}]: {m.doc}" for m in METRICS) + ".",
         metrics_table=table_html(metrics[metric_cols], left=("scenario", "vessel")),
-        wia_table=table_html(mid, left=("scenario", "vessel", "wave")),
+        wia_table=table_html(mid, left=("scenario", "vessel")),
         sample_dt_ms=f"{1e3 * records[0].sample_dt_s:.3g}",
         solver_table=table_html(pd.DataFrame(solver_rows), left=("scenario", "converged")),
         solver_settings=json.dumps(records[0].case.solver.to_dict()),
