@@ -7,7 +7,9 @@ Cases: the bundled thesis model at the thesis's resolution (dz = 1 mm, dt = 1.6e
 step. The first cycle of each case is run once untimed (compilation, warm caches); then `--cycles`
 cycles are timed with no field storage, `--repeats` times; the best (least disturbed) run is printed,
 with the median beside it. A cell update is one grid node advanced by one time step.
-Targets (issue 2): ADAN56 under 1 s per cycle, every case under 20 ns per cell update.
+Targets (issue 2): ADAN56 under 1 s per cycle, every case under 20 ns per cell update. The last two
+columns run each case as a user does (its own tolerances and max_cycles) to the periodic state: cycles
+and seconds; a structured-tree run should cost at most twice the Windkessel run (issue 7).
 """
 
 from __future__ import annotations
@@ -33,8 +35,9 @@ def at_resolution(case, dz_cm):
 
 
 def cases():
-    thesis = build_cases(ROOT / "data/patients/kang2023_three_daughter/patient.yaml")[0]
-    yield "kang2023 three-daughter (dz 1 mm, dt 1.6e-5 s)", thesis
+    thesis = {c.metadata["scenario"]: c for c in build_cases(ROOT / "data/patients/kang2023_three_daughter/patient.yaml")}
+    yield "kang2023 three-daughter (dz 1 mm, dt 1.6e-5 s)", thesis["mca_stenosis_00"]
+    yield "  the same with structured-tree outlets", thesis["trees_mca_stenosis_00"]
     try:
         from cow_pipeline.io.openbf import load_openbf
     except ImportError:
@@ -50,8 +53,16 @@ def main():
     ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args()
     print(f"{'case':52s} {'nodes':>6s} {'steps/cycle':>11s} {'dt [s]':>9s} {'s/cycle':>8s} {'ns/update':>9s} "
-          f"{'(median)':>9s}")
+          f"{'(median)':>9s} {'cycles':>6s} {'s to periodic':>13s}")
     for name, case in cases():
+        # to the periodic state as a user runs it (tolerances of the case), after compilation
+        periodic = prepare(case.with_changes(solver=case.solver.replace(min_cycles=1, max_cycles=1)))
+        periodic.run(store_fields=False)
+        periodic.case = case
+        t0 = time.perf_counter()
+        rp = periodic.run(store_fields=False)
+        t_periodic = time.perf_counter() - t0
+        cycles = f"{rp.cycles}" if rp.converged else f">{rp.cycles}"
         case = case.with_changes(solver=case.solver.replace(min_cycles=1, max_cycles=1))
         sim = prepare(case)
         sim.run(store_fields=False)  # compile and warm up
@@ -65,7 +76,8 @@ def main():
         n = sim.grid.n_nodes_total
         best, median = min(walls), sorted(walls)[len(walls) // 2]
         per = 1e9 / (sim.nsteps * n)
-        print(f"{name:52s} {n:6d} {sim.nsteps:11d} {sim.dt:9.3g} {best:8.3f} {best * per:9.2f} {median * per:9.2f}")
+        print(f"{name:52s} {n:6d} {sim.nsteps:11d} {sim.dt:9.3g} {best:8.3f} {best * per:9.2f} {median * per:9.2f} "
+              f"{cycles:>6s} {t_periodic:13.2f}")
 
 
 if __name__ == "__main__":

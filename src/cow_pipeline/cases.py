@@ -12,11 +12,15 @@ compliances in cm^5/dyn as the thesis's Table 5.1 gives them):
     friction: {profile, gamma, delta_cm}
     inlets:  [{node | vessel, waveform_csv: file with t_s,q_ml_s | fourier: {period_s, a, b},
                mean_ml_s: rescale to this mean (optional)}]
-    outlets: [{node | vessel, kind: windkessel3 | resistance,
-               R1_dyn_s_cm5, R2_dyn_s_cm5, C_cm5_dyn, p_out_mmHg | R_dyn_s_cm5, p_out_mmHg}]
+    outlets: [{node | vessel, kind: windkessel3 | resistance | structured_tree,
+               R1_dyn_s_cm5, R2_dyn_s_cm5, C_cm5_dyn, p_out_mmHg | R_dyn_s_cm5, p_out_mmHg |
+               tree: {alpha, beta, lrr, r_min_cm, r_root_cm (default: the vessel end's radius), ...}, p_out_mmHg}]
+    outlets_auto: {kind: windkessel3 | structured_tree, mean_pressure_mmHg, ...}  # every other outlet
     solver: {...}                        # settings.SOLVER_SPEC
     scenarios: [{name, description, stenoses: [{vessel, at, area_reduction, length_fraction, ...}],
-                 solver: {...}}]
+                 solver: {...}, outlets: [outlet blocks replacing the patient's at the same nodes]}]
+    sweeps: [{name, base, axes: [...]}]  # expands into more scenarios (sweeps.py)
+    max_scenarios: 1000
 
 `vessel: X` on an inlet means the from-node of X; on an outlet, the to-node of X.
 """
@@ -32,9 +36,11 @@ from .case import Case
 from .errors import InputError
 from .network import STENOSIS_SPEC, Blood, Friction, Network, Stenosis, Vessel, Wall
 from .params import Param, parse_block
-from .physics.boundary import FlowInlet, ResistanceOutlet, Windkessel3
+from .physics import structured_tree as st
+from .physics.boundary import TREE_SPEC, FlowInlet, ResistanceOutlet, StructuredTreeOutlet, Windkessel3
 from .physics.inflow import PeriodicWaveform
 from .settings import SolverSettings
+from .sweeps import AXIS_SPEC, MAX_SCENARIOS, SWEEP_SPEC, expand_sweeps
 from .units import MMHG_DYN_CM2
 
 PATIENT_SPEC = (
@@ -55,6 +61,9 @@ PATIENT_SPEC = (
           doc="Windkessels for every boundary node not named in inlets/outlets (OUTLETS_AUTO_SPEC)"),
     Param(name="solver", unit="-", default=None, kind=dict, doc="solver settings"),
     Param(name="scenarios", unit="-", default=None, kind=list, doc="scenarios (default: one 'baseline')"),
+    Param(name="sweeps", unit="-", default=(), kind=list, doc="parameter sweeps expanding into scenarios (sweeps.py)"),
+    Param(name="max_scenarios", unit="-", default=MAX_SCENARIOS, kind=int,
+          doc="largest number of scenarios the sweeps may expand to"),
 )
 
 INLET_SPEC = (
@@ -69,24 +78,32 @@ INLET_SPEC = (
 OUTLET_SPEC = (
     Param(name="node", unit="-", default=None, kind=str, doc="boundary node id"),
     Param(name="vessel", unit="-", default=None, kind=str, doc="or: the vessel whose to-node is the outlet"),
-    Param(name="kind", unit="-", default="windkessel3", kind=str, choices=("windkessel3", "resistance"),
-          doc="outlet model"),
+    Param(name="kind", unit="-", default="windkessel3", kind=str,
+          choices=("windkessel3", "resistance", "structured_tree"), doc="outlet model"),
     Param(name="R1_dyn_s_cm5", unit="dyn s/cm^5", default=None, doc="Windkessel proximal resistance"),
     Param(name="R2_dyn_s_cm5", unit="dyn s/cm^5", default=None, doc="Windkessel distal resistance"),
     Param(name="C_cm5_dyn", unit="cm^5/dyn", default=None, doc="Windkessel compliance"),
     Param(name="R_dyn_s_cm5", unit="dyn s/cm^5", default=None, doc="resistance outlet"),
+    Param(name="tree", unit="-", default=None, kind=dict,
+          doc="structured tree parameters (the structured_tree block of the case format; r_root_cm defaults to "
+              "the outlet vessel's radius at its end)"),
     Param(name="p_out_mmHg", unit="mmHg", default=0.0, doc="outflow pressure"),
 )
 
 OUTLETS_AUTO_SPEC = (
-    Param(name="kind", unit="-", default="windkessel3", kind=str, choices=("windkessel3",), doc="outlet model"),
+    Param(name="kind", unit="-", default="windkessel3", kind=str, choices=("windkessel3", "structured_tree"),
+          doc="outlet model"),
     Param(name="mean_pressure_mmHg", unit="mmHg", check="positive",
-          doc="target mean pressure at the outlets: R1 + R2 = (p_mean - p_out) / q_k"),
+          doc="target mean pressure at the outlets: each outlet's zero-frequency resistance (R1 + R2, or the "
+              "tree's Z(0)) is (p_mean - p_out) / q_k"),
     Param(name="p_out_mmHg", unit="mmHg", default=0.0, doc="outflow pressure"),
     Param(name="flow_split_exponent", unit="-", default=3.0, check="nonnegative",
           doc="outlet k receives q_k ~ r_k^n of the total mean inflow (n = 3: Murray's law)"),
     Param(name="time_constant_s", unit="s", default=1.0, check="positive",
-          doc="C_k = tau / (R1 + R2) (default: the thesis's MCA Windkessel, R2 C = 0.97 s)"),
+          doc="windkessel3: C_k = tau / (R1 + R2) (default: the thesis's MCA Windkessel, R2 C = 0.97 s)"),
+    Param(name="tree", unit="-", default=None, kind=dict,
+          doc="structured_tree: parameters shared by every tree (alpha, beta, stiffness); r_min_cm and lrr are "
+              "chosen per outlet to meet its resistance (cases._auto_tree)"),
 )
 
 SCENARIO_SPEC = (
@@ -94,6 +111,8 @@ SCENARIO_SPEC = (
     Param(name="description", unit="-", default="", kind=str, doc="free text"),
     Param(name="stenoses", unit="-", default=(), kind=list, doc="stenoses: {vessel, ...stenosis block}"),
     Param(name="solver", unit="-", default=None, kind=dict, doc="solver settings overriding the patient's"),
+    Param(name="outlets", unit="-", default=(), kind=list,
+          doc="outlet blocks replacing the patient's outlets at the same nodes (e.g. structured trees)"),
 )
 
 
@@ -202,26 +221,7 @@ def build_cases(patient_yaml, *, vessel_rows=None) -> list[Case]:
             wf = wf.scaled_to_mean(d["mean_ml_s"])
         boundaries.append(FlowInlet(node=node, waveform=wf))
     for i, raw in enumerate(p["outlets"]):
-        block = f"outlets[{i}]"
-        d = parse_block(block, OUTLET_SPEC, raw, source=src)
-        node = node_of(block, d, 1)
-        pout = d["p_out_mmHg"] * MMHG_DYN_CM2
-        if d["kind"] == "windkessel3":
-            for k in ("R1_dyn_s_cm5", "R2_dyn_s_cm5", "C_cm5_dyn"):
-                if d[k] is None:
-                    raise InputError("a windkessel3 outlet needs R1_dyn_s_cm5, R2_dyn_s_cm5 and C_cm5_dyn",
-                                     source=src, field=f"{block}.{k}")
-            if d["R_dyn_s_cm5"] is not None:
-                raise InputError("R_dyn_s_cm5 belongs to kind: resistance", source=src, field=f"{block}.R_dyn_s_cm5")
-            boundaries.append(Windkessel3.from_dict({"kind": "windkessel3", "node": node, "R1_dyn_s_cm5": d["R1_dyn_s_cm5"],
-                                                     "R2_dyn_s_cm5": d["R2_dyn_s_cm5"], "C_cm5_dyn": d["C_cm5_dyn"],
-                                                     "p_out_dyn_cm2": pout}, source=src, block=block))
-        else:
-            if d["R_dyn_s_cm5"] is None:
-                raise InputError("a resistance outlet needs R_dyn_s_cm5", source=src, field=f"{block}.R_dyn_s_cm5")
-            boundaries.append(ResistanceOutlet.from_dict({"kind": "resistance", "node": node,
-                                                          "R_dyn_s_cm5": d["R_dyn_s_cm5"], "p_out_dyn_cm2": pout},
-                                                         source=src, block=block))
+        boundaries.append(_outlet(f"outlets[{i}]", raw, network, node_of, blood=blood, src=src))
     if p["outlets_auto"] is not None:
         boundaries += _auto_outlets(network, boundaries, p["outlets_auto"], blood=blood, src=src)
     base_solver = p["solver"] or {}
@@ -245,20 +245,105 @@ def build_cases(patient_yaml, *, vessel_rows=None) -> list[Case]:
             per_vessel.setdefault(sd["vessel"], []).append(Stenosis.from_dict(rest, source=src, block=sblock))
         vessels = tuple(
             Vessel(**{**v.__dict__, "stenoses": tuple(per_vessel.get(v.name, ()))}) for v in network.vessels)
+        replaced = {b.node: b for b in (_outlet(f"{block}.outlets[{j}]", o, network, node_of, blood=blood, src=src)
+                                        for j, o in enumerate(sc["outlets"]))}
+        unknown = [n for n in replaced if n not in {b.node for b in boundaries}]
+        if unknown:
+            raise InputError(f"node '{unknown[0]}' has no outlet to replace", source=src, field=f"{block}.outlets")
+        scenario_bcs = tuple(replaced.get(b.node, b) for b in boundaries)
         solver = SolverSettings.from_dict({**base_solver, **(sc["solver"] or {})}, source=src)
         meta = {"patient": p["patient"], "scenario": sc["name"], "description": sc["description"],
                 "patient_description": p["description"], "references": list(p["references"])}
         case = Case(name=f"{p['patient']}/{sc['name']}", network=Network(vessels=vessels),
-                    boundaries=tuple(boundaries), blood=blood, solver=solver, metadata=meta, source=src)
+                    boundaries=scenario_bcs, blood=blood, solver=solver, metadata=meta, source=src)
         cases.append(case.validate())
-    return cases
+    if p["max_scenarios"] < 1:
+        raise InputError("must be at least 1", source=src, field="max_scenarios")
+    return cases + expand_sweeps(p["sweeps"], cases, src=src, max_scenarios=p["max_scenarios"])
+
+
+def _outlet(block, raw, network, node_of, *, blood, src):
+    """One outlet block of patient.yaml (OUTLET_SPEC) -> its boundary model."""
+    d = parse_block(block, OUTLET_SPEC, raw, source=src)
+    node = node_of(block, d, 1)
+    pout = d["p_out_mmHg"] * MMHG_DYN_CM2
+    if d["kind"] != "structured_tree" and d["tree"] is not None:
+        raise InputError("'tree' belongs to kind: structured_tree", source=src, field=f"{block}.tree")
+    if d["kind"] == "windkessel3":
+        for k in ("R1_dyn_s_cm5", "R2_dyn_s_cm5", "C_cm5_dyn"):
+            if d[k] is None:
+                raise InputError("a windkessel3 outlet needs R1_dyn_s_cm5, R2_dyn_s_cm5 and C_cm5_dyn",
+                                 source=src, field=f"{block}.{k}")
+        if d["R_dyn_s_cm5"] is not None:
+            raise InputError("R_dyn_s_cm5 belongs to kind: resistance or structured_tree", source=src,
+                             field=f"{block}.R_dyn_s_cm5")
+        return Windkessel3.from_dict({"kind": "windkessel3", "node": node, "R1_dyn_s_cm5": d["R1_dyn_s_cm5"],
+                                      "R2_dyn_s_cm5": d["R2_dyn_s_cm5"], "C_cm5_dyn": d["C_cm5_dyn"],
+                                      "p_out_dyn_cm2": pout}, source=src, block=block)
+    if d["kind"] == "resistance":
+        if d["R_dyn_s_cm5"] is None:
+            raise InputError("a resistance outlet needs R_dyn_s_cm5", source=src, field=f"{block}.R_dyn_s_cm5")
+        return ResistanceOutlet.from_dict({"kind": "resistance", "node": node, "R_dyn_s_cm5": d["R_dyn_s_cm5"],
+                                           "p_out_dyn_cm2": pout}, source=src, block=block)
+    given = [k for k in ("R1_dyn_s_cm5", "R2_dyn_s_cm5", "C_cm5_dyn") if d[k] is not None]
+    if given:
+        raise InputError(f"{given[0]} does not belong to kind: structured_tree (its parameters go in 'tree'; "
+                         "R_dyn_s_cm5 sets its zero-frequency resistance)", source=src, field=f"{block}.{given[0]}")
+    tree = {"r_root_cm": _end_radius(network, node, src=src, field=block), **(d["tree"] or {})}
+    if d["R_dyn_s_cm5"] is not None:  # a tree with this resistance: lrr and r_min chosen as for outlets_auto
+        opts = {k: v for k, v in tree.items() if k not in ("r_root_cm", "lrr", "r_min_cm")}
+        if {"lrr", "r_min_cm"} & set(d["tree"] or {}):
+            raise InputError("with R_dyn_s_cm5 the tree's lrr and r_min_cm are chosen to meet it; give one or the "
+                             "other", source=src, field=f"{block}.tree")
+        return _auto_tree(node, tree["r_root_cm"], d["R_dyn_s_cm5"], pout, opts, blood=blood, src=src)
+    return StructuredTreeOutlet.from_dict({"kind": "structured_tree", "node": node, "p_out_dyn_cm2": pout, **tree},
+                                          source=src, block=f"{block}.tree")
+
+
+def _end_radius(network, node, *, src=None, field=None) -> float:
+    """Undeformed radius of the single vessel end at a boundary node [cm]."""
+    ends = network.incidence().get(node, [])
+    if len(ends) != 1:
+        raise InputError(f"node '{node}' is not an outlet (it has {len(ends)} vessel ends)", source=src, field=field)
+    (vi, e), = ends
+    v = network.vessels[vi]
+    return float(v.r0_cm(v.length_cm if e == 1 else 0.0))
+
+
+# r_min candidates for automatic trees [cm]: from 20 um capillary-sized ends to 0.05 cm
+AUTO_TREE_R_MIN_CM = tuple(float(r) for r in (0.002, 0.003, 0.005, 0.0075, 0.01, 0.015, 0.02, 0.03, 0.05))
+
+
+def _auto_tree(node, r_root, R_target, p_out, tree_opts, *, blood, src):
+    """A structured tree at `node` whose zero-frequency resistance is R_target. Z(0) is proportional to
+    lrr (every length scales with it), and steps with r_min (whole generations come and go), so: for
+    each candidate r_min (AUTO_TREE_R_MIN_CM, below the root) the lrr that meets R_target exactly; keep
+    the pair whose lrr is closest to the given (default 50) in ratio."""
+    import math
+
+    base = StructuredTreeOutlet.from_dict({"kind": "structured_tree", "node": node, "r_root_cm": r_root,
+                                           "p_out_dyn_cm2": p_out, **tree_opts}, source=src,
+                                          block="outlets_auto.tree")
+    best = None
+    for r_min in (r for r in AUTO_TREE_R_MIN_CM if r < r_root):
+        g = st.TreeGeometry(**{**base.geometry.__dict__, "r_min_cm": r_min})
+        z0 = float(st.root_impedance(g, [0.0], rho=blood.density_g_cm3, mu=blood.viscosity_g_cm_s)[0].real)
+        lrr = base.lrr * R_target / z0
+        score = abs(math.log(lrr / base.lrr))
+        if best is None or score < best[0]:
+            best = (score, r_min, lrr)
+    if best is None:
+        raise InputError(f"the outlet vessel at node '{node}' (r = {r_root:g} cm) is narrower than every candidate "
+                         f"minimum radius {AUTO_TREE_R_MIN_CM}", source=src, field="outlets_auto")
+    return StructuredTreeOutlet(**{**base.__dict__, "r_min_cm": best[1], "lrr": best[2]})
 
 
 def _auto_outlets(network, given, raw, *, blood, src):
-    """Three-element Windkessels for the boundary nodes that have none: outlet k takes the share
-    r_k^n / sum r^n of the total mean inflow (r_k its vessel's distal radius), R1 + R2 = (p_mean - p_out)/q_k,
-    R1 = rho c0 / A0 of its vessel end (matched to the vessel, no reflection of the incident wave by R1:
-    Alastruey et al. 2007), C = tau / (R1 + R2)."""
+    """Outlets for the boundary nodes that have none: outlet k takes the share r_k^n / sum r^n of the total
+    mean inflow (r_k its vessel's distal radius) and gets the zero-frequency resistance
+    R_k = (p_mean - p_out) / q_k. windkessel3: R1 = rho c0 / A0 of its vessel end (matched to the vessel, no
+    reflection of the incident wave by R1: Alastruey et al. 2007), R2 = R_k - R1, C = tau / R_k.
+    structured_tree: a tree rooted at r_k with Z(0) = R_k (`_auto_tree`)."""
     import math
 
     from .physics.wall import wave_speed0
@@ -286,6 +371,11 @@ def _auto_outlets(network, given, raw, *, blood, src):
         q_k = q_total * w / sum(weights)
         R = dp / q_k
         A0 = math.pi * r**2
+        if d["kind"] == "structured_tree":
+            out.append(_auto_tree(n, r, R, d["p_out_mmHg"] * MMHG_DYN_CM2, d["tree"] or {}, blood=blood, src=src))
+            continue
+        if d["tree"] is not None:
+            raise InputError("'tree' belongs to kind: structured_tree", source=src, field="outlets_auto.tree")
         R1 = min(blood.density_g_cm3 * float(wave_speed0(v.wall.f_dyn_cm2(r), blood.density_g_cm3)) / A0, 0.5 * R)
         out.append(Windkessel3(node=n, R1_dyn_s_cm5=R1, R2_dyn_s_cm5=R - R1, C_cm5_dyn=d["time_constant_s"] / R,
                                p_out_dyn_cm2=d["p_out_mmHg"] * MMHG_DYN_CM2))
@@ -293,5 +383,5 @@ def _auto_outlets(network, given, raw, *, blood, src):
 
 
 # for docs
-ALL_SPECS = {"outlets_auto": OUTLETS_AUTO_SPEC, "patient": PATIENT_SPEC, "inlet": INLET_SPEC, "outlet": OUTLET_SPEC, "scenario": SCENARIO_SPEC,
+ALL_SPECS = {"sweep": SWEEP_SPEC, "outlets_auto": OUTLETS_AUTO_SPEC, "tree (structured_tree outlet; also its case-file block)": TREE_SPEC, "sweep axis": AXIS_SPEC, "patient": PATIENT_SPEC, "inlet": INLET_SPEC, "outlet": OUTLET_SPEC, "scenario": SCENARIO_SPEC,
              "stenosis": STENOSIS_SPEC}

@@ -68,7 +68,7 @@ def test_cohort_lists_a_missing_patient_with_its_reason(results_root, tmp_path, 
     summary = pd.read_csv(results / "cohort" / "summary.csv")
     assert set(summary["patient"]) == {"patient_a"}
     assert len(summary) == len(SCENARIOS) * 3
-    assert list(summary.columns[:3]) == ["patient", "scenario", "vessel"]
+    assert summary.columns[0] == "patient" and {"scenario", "vessel", "p_mean_mmHg"} <= set(summary.columns)
     html = (results / "cohort" / "report.html").read_text()
     assert "patient_b" in html and "waveform_csv" in html and "file not found" in html
     assert "patient_c" in html and "no results folder" in html

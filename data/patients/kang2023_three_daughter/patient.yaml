@@ -23,3 +23,24 @@ scenarios:
   - {name: mca_stenosis_50, description: "MCA area reduction 50 % at its origin, length 25 % of the MCA", stenoses: [{vessel: MCA, at: inlet, area_reduction: 0.50, length_fraction: 0.25}]}
   - {name: mca_stenosis_75, description: "MCA area reduction 75 % at its origin, length 25 % of the MCA", stenoses: [{vessel: MCA, at: inlet, area_reduction: 0.75, length_fraction: 0.25}]}
   - {name: mca_stenosis_90, description: "MCA area reduction 90 % at its origin, length 25 % of the MCA", stenoses: [{vessel: MCA, at: inlet, area_reduction: 0.90, length_fraction: 0.25}]}
+  # structured-tree variant (thesis 3.3): Olufsen trees at all three outlets, each with its Windkessel's
+  # zero-frequency resistance R1 + R2 (Table 5.1), so means match and only the waves differ
+  - name: trees_mca_stenosis_00
+    description: "control with structured-tree outlets (Z(0) = Table 5.1's R1 + R2)"
+    outlets: &trees
+      - {vessel: MCA, kind: structured_tree, R_dyn_s_cm5: 23900}
+      - {vessel: ACA, kind: structured_tree, R_dyn_s_cm5: 32750}
+      - {vessel: PComm, kind: structured_tree, R_dyn_s_cm5: 65500}
+  - name: trees_mca_stenosis_90
+    description: "MCA area reduction 90 % with structured-tree outlets"
+    stenoses: [{vessel: MCA, at: inlet, area_reduction: 0.90, length_fraction: 0.25}]
+    outlets: *trees
+# Thesis 6.6: the Windkessel compliances +-20 % with the stenosis sweep (10 scenarios: csens_MCA-ar<a>_Cx<f>)
+sweeps:
+  - name: csens
+    base: mca_stenosis_00
+    description: "thesis 6.6: every outlet compliance scaled, with the MCA stenosis sweep"
+    axes:
+      - {stenosis: {vessel: MCA, at: inlet, length_fraction: 0.25}, parameter: area_reduction,
+         values: [0.0, 0.25, 0.5, 0.75, 0.9], label: MCA-ar}
+      - {outlet: all, parameter: C_cm5_dyn, factors: [0.8, 1.2], label: C}

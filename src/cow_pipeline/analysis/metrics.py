@@ -123,13 +123,26 @@ def area_reduction(rec: SimulationRecord) -> float:
     return max((s.area_reduction for v in rec.case.network.vessels for s in v.stenoses), default=0.0)
 
 
+def sweep_variant(rec: SimulationRecord) -> tuple[str, str]:
+    """(sweep name, the values of its axes other than a stenosis area reduction, e.g. 'C=1.2'); ('', '')
+    for a hand-written scenario. Scenarios of one variant differ only in area reduction."""
+    meta = rec.case.metadata
+    if "sweep" not in meta:
+        return "", ""
+    values = meta.get("sweep_values", {})
+    others = [f"{a['label']}={values[a['label']]:g}" for a in meta.get("sweep_axes", [])
+              if not (a["kind"] == "stenosis" and a["parameter"] == "area_reduction")]
+    return str(meta["sweep"]), ";".join(others)
+
+
 def scenario_metrics(rec: SimulationRecord) -> list[dict]:
-    """One row per vessel: scenario, vessel, label, the swept area reduction, x of the probe, METRICS."""
+    """One row per vessel: scenario, sweep, variant, vessel, label, the area reduction, x of the probe, METRICS."""
     total = total_inflow_ml_s(rec)
+    sweep, variant = sweep_variant(rec)
     rows = []
     for v in rec.case.network.vessels:
         k = rec.midpoint(v.name)
-        row = {"scenario": rec.scenario, "vessel": v.name, "label": v.label,
+        row = {"scenario": rec.scenario, "sweep": sweep, "variant": variant, "vessel": v.name, "label": v.label,
                "area_reduction": area_reduction(rec), "x_cm": float(rec.probe_x_cm[k])}
         row.update(pressure_metrics(rec.p_dyn_cm2[k]))
         row.update(flow_metrics(rec.t_s, rec.q_ml_s[k], total_inflow_ml_s=total))

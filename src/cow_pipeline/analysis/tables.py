@@ -3,8 +3,9 @@
 * `metrics`: one row per scenario and vessel, a column per metric (analysis/metrics.py, METRICS).
 * `wia[scenario]`: one row per vessel, probe position and wave (FCW, FEW, BCW, BEW): peak dI [W/m^2],
   peak dI/dt^2 [W/m^2/s^2], time of the peak, energy [J/m^2/s^2], and the two wave speeds at that probe.
-* `sweep`: one row per scenario, vessel and metric: the metric against the swept area reduction, with
-  its change relative to the control scenario (area reduction 0, else the least reduced scenario).
+* `sweep`: one row per scenario, vessel and metric: the metric against the swept area reduction (per
+  sweep and variant: the sweep's other axis values), with its change relative to the control scenario
+  (the hand-written scenario with the least area reduction).
 """
 
 from __future__ import annotations
@@ -58,16 +59,20 @@ def wia_table(rec: SimulationRecord) -> pd.DataFrame:
 
 
 def sweep_table(metrics: pd.DataFrame) -> pd.DataFrame:
-    long = metrics.melt(id_vars=["scenario", "vessel", "label", "area_reduction"], value_vars=list(SWEEP_METRICS),
-                        var_name="metric", value_name="value")
-    control = metrics["area_reduction"].min()
-    ref = (long[long["area_reduction"] == control].drop_duplicates(["vessel", "metric"])
+    long = metrics.melt(id_vars=["scenario", "sweep", "variant", "vessel", "label", "area_reduction"],
+                        value_vars=list(SWEEP_METRICS), var_name="metric", value_name="value")
+    # the control: the least area reduction among the hand-written scenarios (all, if there are none)
+    plain = long[long["sweep"].fillna("") == ""]
+    pool = plain if len(plain) else long
+    control = pool["area_reduction"].min()
+    ref = (pool[pool["area_reduction"] == control].drop_duplicates(["vessel", "metric"])
            .set_index(["vessel", "metric"])["value"])
     base = long.set_index(["vessel", "metric"]).index.map(ref)
     long["control_value"] = np.asarray(base, dtype=float)
     with np.errstate(divide="ignore", invalid="ignore"):
         long["change_vs_control"] = (long["value"] - long["control_value"]) / long["control_value"].abs()
-    return long.sort_values(["vessel", "metric", "area_reduction"]).reset_index(drop=True)
+    return long.sort_values(["vessel", "metric", "sweep", "variant", "area_reduction"], kind="stable").reset_index(
+        drop=True)
 
 
 def analyse_patient(records: list[SimulationRecord]) -> PatientAnalysis:

@@ -10,7 +10,7 @@ import pandas as pd
 from ..errors import InputError
 from .atomic import atomic_dir
 
-METRICS_ID_COLUMNS = ("scenario", "vessel", "label", "area_reduction", "x_cm")
+METRICS_ID_COLUMNS = ("scenario", "sweep", "variant", "vessel", "label", "area_reduction", "x_cm")
 
 
 def write_analysis(out_dir: Path, analysis) -> None:
@@ -35,4 +35,6 @@ def read_metrics(path: Path) -> pd.DataFrame:
     if lost:
         raise InputError(f"columns {', '.join(lost)} missing; accepted: metrics.csv written by cow-pipeline "
                          "analyse", source=str(path))
+    for c in ("sweep", "variant"):  # empty (read as NaN) for hand-written scenarios
+        df[c] = df[c].astype(object).where(df[c].notna(), "").astype(str)
     return df

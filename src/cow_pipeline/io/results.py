@@ -53,7 +53,7 @@ def summary_dict(result) -> dict:
         "wall_time_s": float(result.wall_time_s),
         "mass_balance_error": float(result.mass_balance_error),
         "cycle_changes": [{"dp_mmHg": a, "dq_rel": b} for a, b in result.history],
-        "boundaries": {n: {"q_mean_out_ml_s": result.boundary_mean_flow[n],
+        "boundaries": {n: {**result.boundary_info.get(n, {}), "q_mean_out_ml_s": result.boundary_mean_flow[n],
                            "p_mean_mmHg": result.boundary_mean_pressure[n] / MMHG_DYN_CM2}
                        for n in result.boundary_mean_flow},
         "vessels": vessels,

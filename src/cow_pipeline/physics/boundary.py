@@ -1,15 +1,24 @@
-"""Inlet and outlet models, behind one small interface.
+"""Inlet and outlet models, behind one small interface; `BOUNDARY_KINDS` maps each kind to its class.
 
 Every model is a frozen dataclass attached to a boundary node (a node with exactly one vessel end). It
 declares its parameters (`SPEC`, units and defaults; unknown keys rejected naming the model) and gives
-the solver three things:
+the solver:
 
-* ``code`` and ``pack()``: a kernel branch and a row of float parameters for the compiled step;
-* ``mean_relation()``: how it enters the steady (mean-flow) start: a fixed flow or p = p_out + R q;
-* ``impedance(omega)``: its linear input impedance, for the periodic start estimate.
+* ``role``: "flow" (prescribed q), "pressure" (prescribed p) or "impedance" (an outlet p = p_out + z * q);
+* ``code`` and ``pack(ctx)``: a kernel branch and its parameters, a row of any length (the grid pads
+  the rows into one table), and ``n_state(ctx)``, the length of its state row;
+* ``mean_relation(ctx)``: how it enters the steady (mean-flow) start: p = p_out + R q;
+* ``impedance(omega, ctx)``: its linear input impedance Z(omega), for the periodic start;
+* ``initial_state(q_harmonics, omegas, ctx)``: its state row at t = 0 from the outflow's harmonics.
 
-To add a model (the structured tree, say), add a class here with a new code and a branch in
-`solver/kernels.py:boundary_update`.
+`ctx` is a `BoundaryContext` (blood and period), which the tree's impedance needs.
+
+Every impedance outlet is one kernel path: its impedance is (or is fitted as)
+Z(omega) = R_inf + sum_m R_m / (1 + i omega tau_m), so p = p_out + R_inf q + sum_m y_m with
+tau_m y_m' = R_m q - y_m, each y_m advanced by the trapezoidal rule coupled implicitly to the vessel end
+(`relaxation_terms`). The three-element Windkessel is the case M = 1 (R_inf = R1, R_1 = R2,
+tau_1 = R2 C); a resistance has M = 0; the structured tree is fitted by physics/structured_tree.py.
+To add an outlet model: a class here with `relaxation_terms(ctx)` and an entry in `BOUNDARY_KINDS`.
 """
 
 from __future__ import annotations
@@ -21,12 +30,78 @@ import numpy as np
 
 from ..errors import InputError
 from ..params import Param, parse_block
+from . import structured_tree as st
 from .inflow import PeriodicWaveform
 
-N_PARAMS = 6  # floats per boundary in the kernel's parameter table
-N_STATE = 2  # floats of state per boundary (Windkessel: capacitor pressure, last outflow)
+CODE_FLOW, CODE_PRESSURE, CODE_IMPEDANCE = 1, 2, 3
 
-CODE_FLOW, CODE_PRESSURE, CODE_WINDKESSEL3, CODE_RESISTANCE = 1, 2, 3, 4
+
+@dataclass(frozen=True)
+class BoundaryContext:
+    """What a boundary model may need beyond its own parameters."""
+
+    rho_g_cm3: float
+    mu_g_cm_s: float
+    period_s: float
+
+
+class _Prescribed:
+    """Shared behaviour of prescribed-flow and prescribed-pressure boundaries (no parameters, no state)."""
+
+    def pack(self, ctx):
+        return np.zeros(0)
+
+    def n_state(self, ctx) -> int:
+        return 0
+
+    def initial_state(self, q_harmonics, omegas, ctx):
+        return np.zeros(0)
+
+    def samples(self, t_s):
+        return self.waveform(t_s)
+
+    def describe(self, ctx) -> dict:
+        return {"kind": self.kind}
+
+
+class _ImpedanceOutlet:
+    """Shared behaviour of outlets p = p_out + z * q given by `relaxation_terms(ctx)`.
+
+    Kernel parameters: [R_inf, p_out, M, R_1, tau_1, ..., R_M, tau_M]; state: [q_prev, y_1, ..., y_M]."""
+
+    role: ClassVar[str] = "impedance"
+    code: ClassVar[int] = CODE_IMPEDANCE
+
+    def pack(self, ctx):
+        r_inf, p_out, R, tau = self.relaxation_terms(ctx)
+        row = [r_inf, p_out, float(len(R))]
+        for r, t in zip(R, tau):
+            row += [r, t]
+        return np.array(row)
+
+    def n_state(self, ctx) -> int:
+        return 1 + len(self.relaxation_terms(ctx)[2])
+
+    def impedance(self, omega, ctx):
+        r_inf, _, R, tau = self.relaxation_terms(ctx)
+        return r_inf + sum(r / (1.0 + 1j * omega * t) for r, t in zip(R, tau))
+
+    def mean_relation(self, ctx):
+        r_inf, p_out, R, _ = self.relaxation_terms(ctx)
+        return r_inf + sum(R), p_out
+
+    def describe(self, ctx) -> dict:
+        """What summary.json reports of the outlet: its kind, zero-frequency resistance and relaxation terms."""
+        r_inf, p_out, R, tau = self.relaxation_terms(ctx)
+        return {"kind": self.kind, "R_total_dyn_s_cm5": r_inf + sum(R), "relaxation_terms": len(R)}
+
+    def initial_state(self, q_harmonics, omegas, ctx):
+        """[q(0), y_m(0)] with y_m = R_m / (1 + i omega tau_m) Q at each harmonic (omega = 0: R_m Q_0)."""
+        _, _, R, tau = self.relaxation_terms(ctx)
+        q0 = float(sum(np.real(q) for q in q_harmonics))
+        ys = [float(sum(np.real(r / (1.0 + 1j * w * t) * q) for w, q in zip(omegas, q_harmonics)))
+              for r, t in zip(R, tau)]
+        return np.array([q0, *ys])
 
 
 def _waveform_from_dict(d, *, source, block, value_key) -> PeriodicWaveform:
@@ -52,10 +127,11 @@ def _waveform_from_dict(d, *, source, block, value_key) -> PeriodicWaveform:
 
 
 @dataclass(frozen=True, kw_only=True)
-class FlowInlet:
+class FlowInlet(_Prescribed):
     """Prescribed volume flow into the network, q(t) [ml/s], periodic."""
 
     kind: ClassVar[str] = "flow"
+    role: ClassVar[str] = "flow"
     code: ClassVar[int] = CODE_FLOW
     node: str
     waveform: PeriodicWaveform
@@ -75,21 +151,16 @@ class FlowInlet:
             w["q_ml_s"] = w.pop("values")
         return {"kind": self.kind, "node": self.node, "waveform": w}
 
-    def pack(self):
-        return np.zeros(N_PARAMS)
-
-    def samples(self, t_s):
-        return self.waveform(t_s)
-
     def mean_flow(self) -> float:
         return self.waveform.mean()
 
 
 @dataclass(frozen=True, kw_only=True)
-class PressureBoundary:
+class PressureBoundary(_Prescribed):
     """Prescribed pressure p(t) [dyn/cm^2] at an inlet or outlet (periodic; constant if one value)."""
 
     kind: ClassVar[str] = "pressure"
+    role: ClassVar[str] = "pressure"
     code: ClassVar[int] = CODE_PRESSURE
     node: str
     waveform: PeriodicWaveform
@@ -116,15 +187,6 @@ class PressureBoundary:
             w["p_dyn_cm2"] = w.pop("values")
         return {"kind": self.kind, "node": self.node, "waveform": w}
 
-    def pack(self):
-        return np.zeros(N_PARAMS)
-
-    def samples(self, t_s):
-        return self.waveform(t_s)
-
-    def impedance(self, omega):
-        return 0.0
-
     def mean_pressure(self):
         return self.waveform.mean()
 
@@ -140,7 +202,7 @@ WINDKESSEL_SPEC = (
 
 
 @dataclass(frozen=True, kw_only=True)
-class Windkessel3:
+class Windkessel3(_ImpedanceOutlet):
     """Three-element Windkessel outlet (thesis 3.2, (3.1)-(3.5)).
 
     Z(w) = R1 + R2 / (1 + i w R2 C);  in time: p = P_c + R1 q,  C dP_c/dt = q - (P_c - p_out)/R2,
@@ -151,7 +213,6 @@ class Windkessel3:
     """
 
     kind: ClassVar[str] = "windkessel3"
-    code: ClassVar[int] = CODE_WINDKESSEL3
     node: str
     R1_dyn_s_cm5: float
     R2_dyn_s_cm5: float
@@ -166,16 +227,12 @@ class Windkessel3:
         return {"kind": self.kind, "node": self.node, "R1_dyn_s_cm5": self.R1_dyn_s_cm5,
                 "R2_dyn_s_cm5": self.R2_dyn_s_cm5, "C_cm5_dyn": self.C_cm5_dyn, "p_out_dyn_cm2": self.p_out_dyn_cm2}
 
-    def pack(self):
-        p = np.zeros(N_PARAMS)
-        p[:4] = self.R1_dyn_s_cm5, self.R2_dyn_s_cm5, self.C_cm5_dyn, self.p_out_dyn_cm2
-        return p
-
-    def mean_relation(self):
-        return self.R1_dyn_s_cm5 + self.R2_dyn_s_cm5, self.p_out_dyn_cm2
-
-    def impedance(self, omega):
-        return self.R1_dyn_s_cm5 + self.R2_dyn_s_cm5 / (1.0 + 1j * omega * self.R2_dyn_s_cm5 * self.C_cm5_dyn)
+    def relaxation_terms(self, ctx=None):
+        """R_inf = R1 and one term R2 with tau = R2 C (C = 0: R1 + R2 in series, no term)."""
+        if self.C_cm5_dyn > 0:
+            return (self.R1_dyn_s_cm5, self.p_out_dyn_cm2, (self.R2_dyn_s_cm5,),
+                    (self.R2_dyn_s_cm5 * self.C_cm5_dyn,))
+        return self.R1_dyn_s_cm5 + self.R2_dyn_s_cm5, self.p_out_dyn_cm2, (), ()
 
 
 RESISTANCE_SPEC = (
@@ -187,11 +244,10 @@ RESISTANCE_SPEC = (
 
 
 @dataclass(frozen=True, kw_only=True)
-class ResistanceOutlet:
+class ResistanceOutlet(_ImpedanceOutlet):
     """Pure resistance outlet: p - p_out = R q. Parameters: R [dyn s/cm^5], p_out [dyn/cm^2]."""
 
     kind: ClassVar[str] = "resistance"
-    code: ClassVar[int] = CODE_RESISTANCE
     node: str
     R_dyn_s_cm5: float
     p_out_dyn_cm2: float = 0.0
@@ -204,19 +260,87 @@ class ResistanceOutlet:
         return {"kind": self.kind, "node": self.node, "R_dyn_s_cm5": self.R_dyn_s_cm5,
                 "p_out_dyn_cm2": self.p_out_dyn_cm2}
 
-    def pack(self):
-        p = np.zeros(N_PARAMS)
-        p[0], p[3] = self.R_dyn_s_cm5, self.p_out_dyn_cm2
-        return p
-
-    def mean_relation(self):
-        return self.R_dyn_s_cm5, self.p_out_dyn_cm2
-
-    def impedance(self, omega):
-        return self.R_dyn_s_cm5
+    def relaxation_terms(self, ctx=None):
+        return self.R_dyn_s_cm5, self.p_out_dyn_cm2, (), ()
 
 
-BOUNDARY_KINDS = {c.kind: c for c in (FlowInlet, PressureBoundary, Windkessel3, ResistanceOutlet)}
+TREE_SPEC = (
+    Param(name="kind", unit="-", kind=str, doc="'structured_tree'"),
+    Param(name="node", unit="-", kind=str, doc="boundary node id"),
+    Param(name="r_root_cm", unit="cm", check="positive",
+          doc="radius of the tree's root vessel (patient.yaml: default the outlet vessel's distal radius)"),
+    Param(name="alpha", unit="-", default=0.91, doc="radius scaling of the larger daughter (thesis (3.6a))"),
+    Param(name="beta", unit="-", default=0.58, doc="radius scaling of the smaller daughter (thesis (3.6b))"),
+    Param(name="lrr", unit="-", default=50.0, check="positive", doc="length-to-radius ratio of every tree vessel"),
+    Param(name="r_min_cm", unit="cm", default=0.01, check="positive",
+          doc="vessels narrower than this are terminal (Z_L = 0); 0.01 cm = 100 um, the arteriolar end of "
+              "Olufsen et al. 2000's trees"),
+    Param(name="k1_dyn_cm2", unit="dyn/cm^2", default=2.0e7, doc="tree wall: E h / r = k1 exp(k2 r) + k3 (Olufsen)"),
+    Param(name="k2_per_cm", unit="1/cm", default=-22.53, doc="tree wall, Olufsen's k2"),
+    Param(name="k3_dyn_cm2", unit="dyn/cm^2", default=8.65e5, doc="tree wall, Olufsen's k3"),
+    Param(name="p_out_dyn_cm2", unit="dyn/cm^2", default=0.0, doc="pressure at the tree's terminal vessels"),
+)
+
+
+@dataclass(frozen=True, kw_only=True)
+class StructuredTreeOutlet(_ImpedanceOutlet):
+    """Olufsen's structured tree (thesis 3.3; physics/structured_tree.py): the root impedance of an
+    asymmetric binary tree, fitted as passive relaxation terms for the step (the fit is cached per tree,
+    blood and period)."""
+
+    kind: ClassVar[str] = "structured_tree"
+    node: str
+    r_root_cm: float
+    alpha: float = 0.91
+    beta: float = 0.58
+    lrr: float = 50.0
+    r_min_cm: float = 0.01
+    k1_dyn_cm2: float = 2.0e7
+    k2_per_cm: float = -22.53
+    k3_dyn_cm2: float = 8.65e5
+    p_out_dyn_cm2: float = 0.0
+
+    @classmethod
+    def from_dict(cls, d, *, source=None, block="outlet"):
+        v = {k: x for k, x in parse_block(block, TREE_SPEC, d, source=source).items() if k != "kind"}
+        for k in ("alpha", "beta"):
+            if not 0.0 < v[k] < 1.0:
+                raise InputError(f"must satisfy 0 < {k} < 1 (a daughter is narrower than its parent), got {v[k]!r}",
+                                 source=source, field=f"{block}.{k}")
+        if not v["r_min_cm"] < v["r_root_cm"]:
+            raise InputError(f"must be below the root radius r_root_cm = {v['r_root_cm']:g} cm, got "
+                             f"{v['r_min_cm']!r}", source=source, field=f"{block}.r_min_cm")
+        return cls(**v)
+
+    def to_dict(self):
+        return {"kind": self.kind, **{p.name: getattr(self, p.name) for p in TREE_SPEC[1:]}}
+
+    @property
+    def geometry(self):
+        return st.TreeGeometry(r_root_cm=self.r_root_cm, alpha=self.alpha, beta=self.beta, lrr=self.lrr,
+                               r_min_cm=self.r_min_cm, k1_dyn_cm2=self.k1_dyn_cm2, k2_per_cm=self.k2_per_cm,
+                               k3_dyn_cm2=self.k3_dyn_cm2)
+
+    def fit(self, ctx) -> "st.RelaxationFit":
+        return st.tree_relaxation_fit(self.geometry, ctx.period_s, ctx.rho_g_cm3, ctx.mu_g_cm_s)
+
+    def relaxation_terms(self, ctx):
+        f = self.fit(ctx)
+        return f.r_inf, self.p_out_dyn_cm2, f.R, f.tau
+
+    def describe(self, ctx) -> dict:
+        f = self.fit(ctx)
+        g = self.geometry
+        return {**super().describe(ctx), "fit_error": f.fit_error, "r_root_cm": self.r_root_cm,
+                "r_min_cm": self.r_min_cm, "lrr": self.lrr, "tree_vessels": g.vessel_count()}
+
+    def exact_impedance(self, omega, ctx):
+        """The tree's own Z(omega) (the recursion, not the fit)."""
+        return st.root_impedance(self.geometry, omega, rho=ctx.rho_g_cm3, mu=ctx.mu_g_cm_s)
+
+
+BOUNDARY_KINDS = {c.kind: c for c in (FlowInlet, PressureBoundary, Windkessel3, ResistanceOutlet,
+                                      StructuredTreeOutlet)}
 
 
 def boundary_from_dict(d, *, source=None, block="boundary"):

@@ -19,6 +19,7 @@ from ..analysis.metrics import METRIC_UNITS, METRICS  # noqa: E402
 from ..analysis.tables import record_wave_intensity  # noqa: E402
 from ..analysis.wave_intensity import WAVE_NAMES, WAVES  # noqa: E402
 from ..io.atomic import atomic_path  # noqa: E402
+from ..physics.boundary import BoundaryContext  # noqa: E402
 from ..units import MMHG_DYN_CM2  # noqa: E402
 
 DPI = 90
@@ -196,19 +197,64 @@ def wave_intensity_grid(records, path: Path) -> Path:
     return _save(fig, path)
 
 
+def outlet_impedance(records, path: Path, n_harmonics: int = 20) -> Path:
+    """Modulus and phase of every distinct outlet's input impedance at the period's harmonics (thesis
+    figure 3.4); for a structured tree the tree's own Z (solid) and the fit the solver uses (dashed)."""
+    fig, (am, ap) = plt.subplots(1, 2, figsize=(11, 4.2))
+    seen = set()
+    for rec in records:
+        case = rec.case
+        ctx = BoundaryContext(rho_g_cm3=case.blood.density_g_cm3, mu_g_cm_s=case.blood.viscosity_g_cm_s,
+                              period_s=case.period_s)
+        w = 2 * np.pi * np.arange(0, n_harmonics + 1) / case.period_s
+        f_hz = w / (2 * np.pi)
+        for b in case.boundaries:
+            if b.role != "impedance" or b in seen:
+                continue
+            seen.add(b)
+            label = f"{b.kind} at {b.node}" + (f" ({rec.scenario})" if len(records) > 1 else "")
+            Z = np.array([b.impedance(x, ctx) for x in w])
+            if b.kind == "structured_tree":
+                Ze = b.exact_impedance(w, ctx)
+                (line,) = am.plot(f_hz, np.abs(Ze), "o-", ms=3, label=f"{label}: tree")
+                ap.plot(f_hz, np.angle(Ze), "o-", ms=3, color=line.get_color())
+                am.plot(f_hz, np.abs(Z), "--", color=line.get_color(), label=f"{label}: fit used by the solver")
+                ap.plot(f_hz, np.angle(Z), "--", color=line.get_color())
+            else:
+                (line,) = am.plot(f_hz, np.abs(Z), "s-", ms=3, label=label)
+                ap.plot(f_hz, np.angle(Z), "s-", ms=3, color=line.get_color())
+    am.set_xlabel("frequency [Hz]")
+    am.set_ylabel("|Z| [dyn s/cm⁵]")
+    ap.set_xlabel("frequency [Hz]")
+    ap.set_ylabel("phase of Z [rad]")
+    for ax in (am, ap):
+        ax.grid(alpha=0.3)
+    am.legend(fontsize=7)
+    fig.suptitle("Outlet input impedance at the harmonics of the period", fontsize=10)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
 def metrics_vs_area_reduction(metrics, path: Path) -> Path:
     """Mean pressure, mean flow, flow share and pulsatility index against stenosis area reduction."""
     panels = (("p_mean_mmHg", "mean pressure [mmHg]"), ("q_mean_ml_s", "mean flow [ml/s]"),
               ("flow_share", "share of total inflow [-]"), ("pulsatility_index", "pulsatility index [-]"))
     fig, axes = plt.subplots(2, 2, figsize=(10, 7))
+    colours = {v: f"C{i % 10}" for i, v in enumerate(dict.fromkeys(metrics["vessel"]))}
+    styles = ["-", "--", ":", "-."]
+    groups = list(dict.fromkeys(zip(metrics["sweep"].fillna(""), metrics["variant"].fillna(""))))
     for ax, (col, label) in zip(axes.flat, panels):
-        for name, grp in metrics.groupby("vessel", sort=False):
-            g = grp.sort_values("area_reduction")
-            ax.plot(100 * g["area_reduction"], g[col], "o-", ms=4, label=name)
+        for gi, (sweep, variant) in enumerate(groups):
+            sel = (metrics["sweep"].fillna("") == sweep) & (metrics["variant"].fillna("") == variant)
+            for name, grp in metrics[sel].groupby("vessel", sort=False):
+                g = grp.sort_values("area_reduction")
+                tag = f" ({sweep}: {variant})" if sweep else ""
+                ax.plot(100 * g["area_reduction"], g[col], styles[gi % len(styles)], marker="o" if not sweep else ".",
+                        ms=4, lw=1.5 if not sweep else 1.0, color=colours[name], label=f"{name}{tag}")
         ax.set_xlabel("stenosis area reduction [%]")
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
-    axes[0, 0].legend(fontsize=7, ncol=2, title="vessel (midpoint)", title_fontsize=7)
+    axes[0, 0].legend(fontsize=6.5, ncol=2 if len(groups) < 3 else 3, title="vessel (midpoint)", title_fontsize=7)
     fig.suptitle("Metrics against area reduction (thesis figure 6.13)", fontsize=10)
     fig.tight_layout()
     return _save(fig, path)

@@ -46,6 +46,8 @@ def _analysis_tables(patient_results: Path, records):
 
 def make_figures(patient_results: Path, records, metrics, fig_dir: Path) -> list[Figure]:
     control = records[0]
+    # waveform and wave-intensity figures show the hand-written scenarios; sweeps enter the metric figure
+    shown = [r for r in records if "sweep" not in r.case.metadata] or records
     out = []
     qc = patient_results / "geometry" / "qc.png"
     if qc.is_file():
@@ -58,18 +60,25 @@ def make_figures(patient_results: Path, records, metrics, fig_dir: Path) -> list
     out.append(Figure("positions", f"Pressure and flow along each vessel ({control.scenario})",
                       "Inlet, midpoint and outlet of every vessel over the last cycle of the control scenario "
                       "(thesis figures 5.3-5.9).", figures.pressure_flow_positions(control, fig_dir / "positions.png")))
-    if len(records) > 1:
+    if len(shown) > 1:
         out.append(Figure("overlays", "Scenarios compared",
-                          "Midpoint pressure and flow of every vessel, one line per scenario (thesis figures 6.1-6.9).",
-                          figures.scenario_overlays(records, fig_dir / "overlays.png")))
+                          "Midpoint pressure and flow of every vessel, one line per scenario (thesis figures 6.1-6.9)"
+                          + (" (the sweeps' scenarios are in the metric figure and tables)." if len(shown) < len(records)
+                             else "."), figures.scenario_overlays(shown, fig_dir / "overlays.png")))
     out.append(Figure("wia", "Separated wave intensity",
                       "FCW, FEW (forward, positive) and BCW, BEW (backward, negative) at each vessel's midpoint, "
                       "one column per scenario (thesis figures 6.4-6.12).",
-                      figures.wave_intensity_grid(records, fig_dir / "wave_intensity.png")))
+                      figures.wave_intensity_grid(shown, fig_dir / "wave_intensity.png")))
+    if any(b.kind == "structured_tree" for r in shown for b in r.case.boundaries):
+        out.append(Figure("impedance", "Outlet impedance",
+                          "Modulus and phase of each outlet's input impedance (thesis figure 3.4): structured trees "
+                          "(their own recursion, and the passive fit the solver uses) and Windkessels.",
+                          figures.outlet_impedance(shown, fig_dir / "outlet_impedance.png")))
     if metrics["area_reduction"].nunique() > 1:
         out.append(Figure("sweep", "Metrics against area reduction",
                           "Each vessel's midpoint metrics against the stenosis area reduction of the scenario "
-                          "(thesis figure 6.13).",
+                          "(thesis figure 6.13); dashed and dotted lines: the sweeps' variants (e.g. outlet "
+                          "compliances scaled, thesis 6.6).",
                           figures.metrics_vs_area_reduction(metrics, fig_dir / "metrics_vs_area_reduction.png")))
     return out
 
@@ -93,7 +102,8 @@ def _wia_midpoints(wia: pd.DataFrame, order: dict) -> pd.DataFrame:
 
 
 def _glance(metrics: pd.DataFrame) -> tuple[pd.DataFrame, str]:
-    control = metrics.sort_values("area_reduction")["scenario"].iloc[0]
+    plain = metrics[metrics["sweep"].fillna("") == ""]
+    control = (plain if len(plain) else metrics).sort_values("area_reduction", kind="stable")["scenario"].iloc[0]
     base = metrics[metrics["scenario"] == control].set_index("vessel")
     rows = []
     for sc, grp in metrics.groupby("scenario", sort=False):
@@ -116,7 +126,9 @@ def build_patient_report(patient_results: Path, out_file: Path, *, patient_dir: 
         raise InputError("no simulation results (sim/<scenario>/ folders); accepted: a patient's results folder "
                          "as written by the workflow", source=str(patient_results))
     records = [read_simulation(d) for d in sims]
-    records.sort(key=lambda r: (max((s.area_reduction for v in r.case.network.vessels for s in v.stenoses),
+    # hand-written scenarios first (the control is the least stenosed of them), then each sweep's
+    records.sort(key=lambda r: (str(r.case.metadata.get("sweep", "")),
+                                max((s.area_reduction for v in r.case.network.vessels for s in v.stenoses),
                                     default=0.0), r.scenario))
     metrics, wia = _analysis_tables(patient_results, records)
     order = {r.scenario: i for i, r in enumerate(records)}

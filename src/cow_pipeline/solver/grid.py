@@ -201,7 +201,14 @@ class Grid:
         self.boundaries = list(case.boundaries)
         self.bend = np.array([self.node_ends[b.node][0] for b in self.boundaries], dtype=np.int64)
         self.bcode = np.array([b.code for b in self.boundaries], dtype=np.int64)
-        self.bpar = np.array([b.pack() for b in self.boundaries]).reshape(len(self.boundaries), bc.N_PARAMS)
+        self.boundary_ctx = bc.BoundaryContext(rho_g_cm3=blood.density_g_cm3, mu_g_cm_s=blood.viscosity_g_cm_s,
+                                               period_s=case.period_s)
+        rows = [b.pack(self.boundary_ctx) for b in self.boundaries]
+        # one table, each model's row as long as it needs (the kernel reads a row's own length from it)
+        self.bpar = np.zeros((len(rows), max([len(r) for r in rows] + [1])))
+        for k, r in enumerate(rows):
+            self.bpar[k, :len(r)] = r
+        self.n_bstate = max([b.n_state(self.boundary_ctx) for b in self.boundaries] + [1])
 
         # ---- probes ---------------------------------------------------------------------------
         self.probes = self._make_probes(settings.probe_spacing_cm)

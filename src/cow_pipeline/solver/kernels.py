@@ -18,7 +18,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ..physics.boundary import CODE_FLOW, CODE_PRESSURE, CODE_WINDKESSEL3
+from ..physics.boundary import CODE_FLOW, CODE_IMPEDANCE, CODE_PRESSURE
 
 OK, BAD_AREA, CFL_VIOLATION, JUNCTION_NEWTON, BOUNDARY_NEWTON = 0, 1, 2, 3, 4
 
@@ -269,7 +269,8 @@ def boundary_update(An, Qn, A, Q, off, nn, dx, seg_law, seg_p0, krc, krs, invA0,
                     bend, bcode,
                     bpar, bstate,
                     bwave, loss_a, loss_b, loss_c, xprev, tol, maxit, status, fstatus, step, bqsum, bpsum):
-    """Every boundary end: prescribed flow, prescribed pressure, three-element Windkessel, resistance."""
+    """Every boundary end: prescribed flow, prescribed pressure, or an impedance outlet (Windkessel,
+    resistance, structured tree: physics/boundary.py) whose relaxation terms are advanced implicitly."""
     for b in range(bend.shape[0]):
         e = bend[b]
         ib, i1, i2, sg = _end_node(off, nn, e)
@@ -295,23 +296,16 @@ def boundary_update(An, Qn, A, Q, off, nn, dx, seg_law, seg_p0, krc, krs, invA0,
                 alpha = 0.0
                 beta = 0.0
                 R1 = 0.0
-            elif code == CODE_WINDKESSEL3:
+            else:  # CODE_IMPEDANCE: p = p_out + R_inf x + sum_m y_m, tau_m y_m' = R_m x - y_m (trapezoidal)
                 R1 = bpar[b, 0]
-                R2 = bpar[b, 1]
-                C = bpar[b, 2]
-                pout = bpar[b, 3]
-                if C > 0.0:
-                    k = dt / (2.0 * C)
-                    den = 1.0 + k / R2
-                    alpha = (bstate[b, 0] * (1.0 - k / R2) + k * bstate[b, 1] + 2.0 * k * pout / R2) / den
-                    beta = k / den
-                else:
-                    alpha = pout
-                    beta = R2
-            else:  # resistance
-                R1 = bpar[b, 0]
-                alpha = bpar[b, 3]
+                alpha = bpar[b, 1]
                 beta = 0.0
+                xp = bstate[b, 0]
+                for m in range(int(bpar[b, 2])):
+                    Rm = bpar[b, 3 + 2 * m]
+                    k = dt / (2.0 * bpar[b, 4 + 2 * m])
+                    alpha += ((1.0 - k) * bstate[b, 1 + m] + k * Rm * xp) / (1.0 + k)
+                    beta += k * Rm / (1.0 + k)
             Ab = A[ib]
             converged = False
             res = 0.0
@@ -345,13 +339,13 @@ def boundary_update(An, Qn, A, Q, off, nn, dx, seg_law, seg_p0, krc, krs, invA0,
         An[ib] = Ab
         Qn[ib] = q
         x = sg * q
-        if code == CODE_WINDKESSEL3:
-            C = bpar[b, 2]
-            if C > 0.0:
-                bstate[b, 0] = alpha + beta * x
-            else:
-                bstate[b, 0] = bpar[b, 3] + bpar[b, 1] * x
-            bstate[b, 1] = x
+        if code == CODE_IMPEDANCE:
+            xp = bstate[b, 0]
+            for m in range(int(bpar[b, 2])):
+                Rm = bpar[b, 3 + 2 * m]
+                k = dt / (2.0 * bpar[b, 4 + 2 * m])
+                bstate[b, 1 + m] = ((1.0 - k) * bstate[b, 1 + m] + k * Rm * (xp + x)) / (1.0 + k)
+            bstate[b, 0] = x
         xprev[e] = x
         bqsum[b] += x
         bpsum[b] += p

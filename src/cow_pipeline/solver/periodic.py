@@ -42,6 +42,7 @@ class SimulationResult:
     mass_balance_error: float
     boundary_mean_flow: dict  # node -> mean flow out of the network [ml/s] (inflow negative)
     boundary_mean_pressure: dict  # node -> mean pressure at the boundary end [dyn/cm^2]
+    boundary_info: dict = field(default_factory=dict)  # node -> the model's description (kind, fit error, ...)
     history: list = field(default_factory=list)  # per cycle: (max dp mmHg, max rel dq)
     dt_reductions: int = 0  # times the automatic step was lowered after a CFL violation
     cell_updates: int = 0
@@ -104,23 +105,25 @@ class Simulation:
         nb = len(g.boundaries)
         self.bwave = np.zeros((nb, self.nsteps + 1))
         for k, b in enumerate(g.boundaries):
-            if hasattr(b, "samples"):
+            if b.role != "impedance":
                 self.bwave[k] = b.samples(t)
 
-    def run(self, *, store_fields: bool = True) -> SimulationResult:
+    def run(self, *, store_fields: bool = True, on_cycle=None) -> SimulationResult:
         """Run to the periodic state. With an automatic time step (no solver.dt_s), a CFL violation
         (the waves got faster than the start-up estimate of the cycle's pressures allowed for) lowers
-        the step to `cfl` times the observed bound and starts again, at most 3 times."""
+        the step to `cfl` times the observed bound and starts again, at most 3 times.
+        `on_cycle(cycle, dp_mmHg, dq_rel)`, if given, is called after every cycle from the second on
+        with that cycle's change against the one before (progress reports; it must not raise)."""
         while True:
             try:
-                return self._run(store_fields=store_fields)
+                return self._run(store_fields=store_fields, on_cycle=on_cycle)
             except _CflViolation as e:
                 if self.case.solver.dt_s is not None or self.dt_reductions >= 3:
                     raise e.error from None
                 self.dt_reductions += 1
                 self._set_time_step(self.dt * self.case.solver.cfl / e.courant)
 
-    def _run(self, *, store_fields: bool) -> SimulationResult:
+    def _run(self, *, store_fields: bool, on_cycle=None) -> SimulationResult:
         case, g, s = self.case, self.grid, self.case.solver
         t0 = time.perf_counter()
         A = self.A_init.copy()
@@ -154,7 +157,7 @@ class Simulation:
         vessels = case.network.vessels
         mids = [min((k for k, p in enumerate(g.probes) if p.vessel == v.name),
                     key=lambda k: abs(g.probes[k].x_cm - 0.5 * v.length_cm)) for v in vessels]
-        q_in_mean = sum(abs(b.mean_flow()) for b in g.boundaries if hasattr(b, "mean_flow")) or 1.0
+        q_in_mean = sum(abs(b.mean_flow()) for b in g.boundaries if b.role == "flow") or 1.0
         prev_p = prev_qm = None
         history = []
         converged = False
@@ -182,6 +185,8 @@ class Simulation:
                 scale = np.maximum(np.abs(qm), 0.01 * q_in_mean)
                 dq = float(np.max(np.abs(qm - prev_qm) / scale))
                 history.append((dp, dq))
+                if on_cycle is not None:
+                    on_cycle(cycle, dp, dq)
                 if cycle >= s.min_cycles and dp <= s.tol_p_mmHg and dq <= s.tol_q_rel:
                     converged = True
                     break
@@ -205,6 +210,7 @@ class Simulation:
             n_cells=int(np.sum(g.nn - 1)), wall_time_s=wall, mass_balance_error=float(mass_err),
             boundary_mean_flow={b.node: float(bqsum[k] / self.nsteps) for k, b in enumerate(g.boundaries)},
             boundary_mean_pressure={b.node: float(bpsum[k] / self.nsteps) for k, b in enumerate(g.boundaries)},
+            boundary_info={b.node: b.describe(g.boundary_ctx) for b in g.boundaries},
             history=history, dt_reductions=self.dt_reductions, cell_updates=int(cycles * self.nsteps * g.n_nodes_total),
         )
 

@@ -4,8 +4,8 @@ The network is reduced to a lumped model: each vessel a resistance R_v = rho int
 series with an inertance L_v = rho int dx / A0 (vessel compliance neglected), stenoses as their
 Young-Tsai loss, outlets by their impedance Z(w). The mean flow (w = 0, nonlinear stenosis loss by
 Newton) and the first harmonics of the inflow (loss linearised about the mean) are solved on this
-graph; their sum at t = 0 gives the starting pressures and flows, and the Windkessel capacitor
-pressures P_c(0) of the periodic state of the lumped model. Started this way, the slow Windkessel
+graph; their sum at t = 0 gives the starting pressures and flows, and each outlet's state (the
+Windkessel capacitor pressure, a tree's relaxation terms) of the periodic state of the lumped model. Started this way, the slow Windkessel
 modes (R2 C up to ~18 s in the thesis's PComm) are nearly at their periodic state at once.
 """
 
@@ -15,7 +15,6 @@ import math
 
 import numpy as np
 
-from ..physics.boundary import FlowInlet, PressureBoundary, ResistanceOutlet, Windkessel3
 
 
 def _vessel_lumped(grid):
@@ -42,7 +41,7 @@ def _vessel_lumped(grid):
     return out
 
 
-def _solve_graph(case, lumped, omega, q_bar, sources, nonlinear):
+def _solve_graph(case, ctx, lumped, omega, q_bar, sources, nonlinear):
     """Solve the lumped graph at angular frequency omega. `sources`: node -> prescribed value
     (flow into the network for flow inlets, pressure for pressure nodes). Returns (P nodes, q vessels)."""
     nodes = case.network.nodes
@@ -73,17 +72,18 @@ def _solve_graph(case, lumped, omega, q_bar, sources, nonlinear):
                 if v.from_node == n:
                     M[row, nN + k] -= 1.0
             bnd = bmap.get(n)
-            if isinstance(bnd, FlowInlet):
+            role = bnd.role if bnd is not None else None
+            if role == "flow":
                 rhs[row] = -sources.get(n, 0.0)
-            elif isinstance(bnd, PressureBoundary):
+            elif role == "pressure":
                 M[row, :] = 0.0
                 M[row, i] = 1.0
                 rhs[row] = sources.get(n, 0.0)
-            elif isinstance(bnd, (Windkessel3, ResistanceOutlet)):
-                z = bnd.impedance(omega) if omega > 0 else bnd.mean_relation()[0]
+            elif role == "impedance":
+                z = bnd.impedance(omega, ctx) if omega > 0 else bnd.mean_relation(ctx)[0]
                 M[row, :] *= -z
                 M[row, i] = 1.0
-                rhs[row] = bnd.mean_relation()[1] if omega == 0 else 0.0
+                rhs[row] = bnd.mean_relation(ctx)[1] if omega == 0 else 0.0
         x = np.linalg.solve(M, rhs)
         q_new = x[nN:].real if omega == 0 else q
         if omega > 0 or not nonlinear or np.max(np.abs(q_new - q)) <= 1e-12 * (1.0 + np.max(np.abs(q_new))):
@@ -102,13 +102,14 @@ def lumped_harmonics(grid, n_harmonics: int):
     case = grid.case
     T = case.period_s
     lumped = _vessel_lumped(grid)
-    prescribed = {b.node: b for b in case.boundaries if isinstance(b, (FlowInlet, PressureBoundary))}
+    ctx = grid.boundary_ctx
+    prescribed = {b.node: b for b in case.boundaries if b.role != "impedance"}
     harm = {n: b.waveform.harmonics(n_harmonics) for n, b in prescribed.items()}
-    P_bar, q_bar = _solve_graph(case, lumped, 0.0, None, {n: h[0].real for n, h in harm.items()}, True)
+    P_bar, q_bar = _solve_graph(case, ctx, lumped, 0.0, None, {n: h[0].real for n, h in harm.items()}, True)
     out = [(0.0, P_bar.real.astype(complex), q_bar.real.astype(complex))]
     for n in range(1, n_harmonics + 1):
         w = 2.0 * math.pi * n / T
-        Pn, qn = _solve_graph(case, lumped, w, q_bar.real, {m: h[n] for m, h in harm.items()}, False)
+        Pn, qn = _solve_graph(case, ctx, lumped, w, q_bar.real, {m: h[n] for m, h in harm.items()}, False)
         out.append((w, Pn, qn))
     grid._cache = {**getattr(grid, "_cache", {}), key: out}
     return out
@@ -141,31 +142,26 @@ def initial_state(grid, *, from_rest: bool, n_harmonics: int):
     vessels = case.network.vessels
     A = grid.A0.copy()
     Q = np.zeros(grid.n_nodes_total)
-    bstate = np.zeros((len(grid.boundaries), 2))
+    bstate = np.zeros((len(grid.boundaries), grid.n_bstate))
     xprev = np.zeros(2 * len(grid.segments))
     p0 = np.repeat(grid.seg_p0, grid.nn)
-    if from_rest:
-        # p = p0, q = 0 (A = A0); capacitors at p_out
-        for b, bnd in enumerate(grid.boundaries):
-            if isinstance(bnd, Windkessel3):
-                bstate[b, 0] = bnd.p_out_dyn_cm2
+    if from_rest:  # p = p0, q = 0 (A = A0); outlet states at rest (Windkessel capacitors at p_out)
         return A, Q, bstate, xprev
 
     # every quantity at t = 0 is the sum of its harmonics' real parts
+    ctx = grid.boundary_ctx
     P0 = np.zeros(len(nodes))
     q0 = np.zeros(len(vessels))
-    pc0 = {}
+    omegas, outflow = [], {k: [] for k in range(len(grid.boundaries))}
     for w, Pn, qn in lumped_harmonics(grid, n_harmonics):
         P0 += Pn.real
         q0 += qn.real
+        omegas.append(w)
         for k, bnd in enumerate(grid.boundaries):
-            if isinstance(bnd, Windkessel3):
-                i = idx[bnd.node]
-                if w == 0.0:  # mean: P_c = p_out + R2 q
-                    qout = (Pn[i].real - bnd.p_out_dyn_cm2) / (bnd.R1_dyn_s_cm5 + bnd.R2_dyn_s_cm5)
-                else:
-                    qout = Pn[i] / bnd.impedance(w)
-                pc0[k] = pc0.get(k, 0.0) + (Pn[i] - bnd.R1_dyn_s_cm5 * qout).real
+            if bnd.role == "impedance":  # the outflow's harmonic from the node pressure's
+                P = Pn[idx[bnd.node]]
+                R, p_out = bnd.mean_relation(ctx)
+                outflow[k].append((P.real - p_out) / R if w == 0.0 else P / bnd.impedance(w, ctx))
     lumped = _vessel_lumped(grid)
     # fill the vessels: pressure falls linearly along each vessel between its end pressures
     for vi, v in enumerate(vessels):
@@ -195,9 +191,8 @@ def initial_state(grid, *, from_rest: bool, n_harmonics: int):
             xprev[2 * sid] = -qv
             xprev[2 * sid + 1] = qv
     for k, bnd in enumerate(grid.boundaries):
-        if isinstance(bnd, Windkessel3):
-            bstate[k, 0] = pc0[k]
-            i = idx[bnd.node]
-            e = grid.bend[k]
-            bstate[k, 1] = xprev[e]
+        if bnd.role == "impedance":
+            row = bnd.initial_state(outflow[k], omegas, ctx)
+            bstate[k, :len(row)] = row
+            bstate[k, 0] = xprev[grid.bend[k]]  # the outflow the vessel end starts with
     return A, Q, bstate, xprev

@@ -1,0 +1,123 @@
+"""Sweeps expand into exactly the expected scenarios, and bad sweep or tree input is refused at the CLI
+with the key named, exit status 2 and nothing written (issue 7)."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pytest
+import yaml
+
+from cow_pipeline.cases import build_cases
+from cow_pipeline.cli import main
+
+ROOT = Path(__file__).resolve().parents[2]
+THREE = ROOT / "data" / "patients" / "kang2023_three_daughter"
+TAPERED = ROOT / "data" / "patients" / "kang2023_tapered_vessel"
+
+
+def patient_copy(tmp_path, src=THREE, edit=None) -> Path:
+    dst = tmp_path / src.name
+    shutil.copytree(src, dst)
+    if edit is not None:
+        y = dst / "patient.yaml"
+        d = yaml.safe_load(y.read_text())
+        edit(d)
+        y.write_text(yaml.safe_dump(d, sort_keys=False))
+    return dst / "patient.yaml"
+
+
+def test_thesis_compliance_sweep_expands_to_the_product():
+    cases = build_cases(THREE / "patient.yaml")
+    names = [c.metadata["scenario"] for c in cases]
+    sweep = [n for n in names if n.startswith("csens_")]
+    expected = [f"csens_MCA-ar{a}_Cx{f}" for a in ("0", "0.25", "0.5", "0.75", "0.9") for f in ("0.8", "1.2")]
+    assert sweep == expected
+    by = {c.metadata["scenario"]: c for c in cases}
+    base = by["mca_stenosis_00"]
+    c = by["csens_MCA-ar0.75_Cx1.2"]
+    # every outlet compliance x 1.2, resistances untouched; the MCA lesion as the hand-written 75 % one
+    for b0, b1 in zip(base.boundaries, c.boundaries):
+        if b0.kind == "windkessel3":
+            assert b1.C_cm5_dyn == pytest.approx(1.2 * b0.C_cm5_dyn, rel=1e-15)
+            assert (b1.R1_dyn_s_cm5, b1.R2_dyn_s_cm5) == (b0.R1_dyn_s_cm5, b0.R2_dyn_s_cm5)
+    assert c.network.vessel("MCA").stenoses == by["mca_stenosis_75"].network.vessel("MCA").stenoses
+    assert by["csens_MCA-ar0_Cx0.8"].network.vessel("MCA").stenoses == ()
+
+
+def test_lists_and_products_of_several_sweeps(tmp_path):
+    def edit(d):
+        d["sweeps"] = [
+            {"name": "stiff", "axes": [{"wall": "all", "parameter": "stiffness", "factors": [0.5, 2]}]},
+            {"name": "tree", "axes": [{"outlet": "MCA", "parameter": "R2_dyn_s_cm5", "factors": [0.9, 1.1]},
+                                      {"stenosis": {"vessel": "MCA", "area_reduction": 0.5}, "parameter": "length_fraction",
+                                       "values": [0.1, 0.2, 0.3], "label": "Ls"}]}]
+    cases = build_cases(patient_copy(tmp_path, edit=edit))
+    names = [c.metadata["scenario"] for c in cases if "sweep" in c.metadata]
+    assert names == ["stiff_stiffnessx0.5", "stiff_stiffnessx2"] + [
+        f"tree_R2_dyn_s_cm5x{f}_Ls{ls}" for f in ("0.9", "1.1") for ls in ("0.1", "0.2", "0.3")]
+    by = {c.metadata["scenario"]: c for c in cases}
+    v0, v1 = by["mca_stenosis_00"].network.vessel("ICA"), by["stiff_stiffnessx2"].network.vessel("ICA")
+    r = v0.r_proximal_cm
+    assert v1.wall.f_dyn_cm2(r) == pytest.approx(2 * v0.wall.f_dyn_cm2(r), rel=1e-12)
+    s = by["tree_R2_dyn_s_cm5x1.1_Ls0.3"].network.vessel("MCA").stenoses[0]
+    assert (s.area_reduction, s.length_fraction) == (0.5, 0.3)
+
+
+def run_cases(capsys, patient_yaml, out):
+    code = main(["cases", str(patient_yaml), "--out", str(out)])
+    return code, capsys.readouterr().err
+
+
+@pytest.mark.parametrize("edit,words", [
+    (lambda d: d.update(sweeps=[{"name": "s", "axes": [{"outlet": "all", "parameter": "C_cm5", "factors": [2]}]}]),
+     ["sweeps[0].axes[0].parameter", "C_cm5"]),
+    (lambda d: d.update(sweeps=[{"name": "s", "axes": [{"stenosis": {"vessel": "MCA", "area_reduction": 0.5},
+                                                         "parameter": "severity", "values": [1]}]}]),
+     ["severity", "area_reduction"]),
+    (lambda d: d.update(sweeps=[{"name": "s", "axes": [{"wall": "BA", "parameter": "stiffness", "factors": [2]}]}]),
+     ["sweeps[0].axes[0].wall", "BA"]),
+    (lambda d: d.update(sweeps=[{"name": "s", "axis": []}]), ["axis"]),
+    (lambda d: d.update(sweeps=[{"name": "big", "axes": [
+        {"outlet": "all", "parameter": "C_cm5_dyn", "factors": [1 + i / 100 for i in range(40)]},
+        {"outlet": "all", "parameter": "R1_dyn_s_cm5", "factors": [1 + i / 100 for i in range(30)]}]}]),
+     ["max_scenarios", "1200"]),
+])
+def test_bad_sweeps_are_refused(tmp_path, capsys, edit, words):
+    y = patient_copy(tmp_path, edit=edit)
+    code, err = run_cases(capsys, y, tmp_path / "out")
+    assert code == 2, err
+    for w in words:
+        assert w in err, err
+    assert "Traceback" not in err and not (tmp_path / "out").exists()
+
+
+def test_a_large_sweep_runs_when_max_scenarios_is_raised(tmp_path):
+    def edit(d):
+        d["max_scenarios"] = 1200
+        d["sweeps"] = [{"name": "big", "axes": [
+            {"outlet": "all", "parameter": "C_cm5_dyn", "factors": [1 + i / 100 for i in range(40)]},
+            {"outlet": "all", "parameter": "R1_dyn_s_cm5", "factors": [1 + i / 100 for i in range(30)]}]}]
+    cases = build_cases(patient_copy(tmp_path, edit=edit))
+    assert sum("sweep" in c.metadata for c in cases) == 1200
+    assert len(cases) == 1200 + len(yaml.safe_load((THREE / "patient.yaml").read_text())["scenarios"])
+
+
+@pytest.mark.parametrize("tree,words", [
+    ({"alpha": 1.2}, ["alpha", "0 < alpha < 1"]),
+    ({"beta": 0.0}, ["beta", "0 < beta < 1"]),
+    ({"r_min_cm": 0.3}, ["r_min_cm", "root radius"]),
+    ({"lrr": -5.0}, ["lrr", "positive"]),
+    ({"lrr": 50.0, "gamma": 2}, ["gamma"]),
+])
+def test_bad_trees_are_refused(tmp_path, capsys, tree, words):
+    def edit(d):
+        d["scenarios"][1]["outlets"][0]["tree"] = tree
+    y = patient_copy(tmp_path, src=TAPERED, edit=edit)
+    code, err = run_cases(capsys, y, tmp_path / "out")
+    assert code == 2, err
+    for w in words:
+        assert w in err, err
+    assert "scenarios[1].outlets[0].tree" in err
+    assert "Traceback" not in err and not (tmp_path / "out").exists()
