@@ -92,26 +92,144 @@ def _solve_graph(case, ctx, lumped, omega, q_bar, sources, nonlinear):
     return x[:nN], x[nN:]
 
 
+def _segment_cells(grid, sid):
+    """Per-cell (length, R', L', C') of a segment, from its node values (cell midpoints)."""
+    o, n = grid.off[sid], grid.nn[sid]
+    A0 = 0.5 * (grid.A0[o:o + n - 1] + grid.A0[o + 1:o + n])
+    f = 0.5 * (grid.f[o:o + n - 1] + grid.f[o + 1:o + n])
+    dx = np.diff(grid.x_node[o:o + n])
+    kr = grid.krc[sid] + grid.krs[sid] * np.sqrt(A0)
+    return dx, grid.rho * kr / A0**2, grid.rho / A0, 2.0 * A0 / f
+
+
+def _cell_matrices(cells, omega):
+    """Two-port matrices (n, 2, 2) of the cells at angular frequency omega > 0."""
+    dx, Rp, Lp, Cp = cells
+    z = Rp + 1j * omega * Lp
+    y = 1j * omega * Cp
+    g = np.sqrt(z * y) * dx
+    zc = np.sqrt(z / y)
+    ch, sh = np.cosh(g), np.sinh(g)
+    M = np.empty((dx.size, 2, 2), dtype=complex)
+    M[:, 0, 0], M[:, 0, 1], M[:, 1, 0], M[:, 1, 1] = ch, zc * sh, sh / zc, ch
+    return M
+
+
+def _vessel_chain(grid, vi, omega, q_mean):
+    """[(matrix, node)] from the vessel's x = 0 to x = L: per segment its start loss, its cells and its end
+    loss; `node` is the global grid node at the element's right end (None after an end loss, which ends at
+    the junction). [P; Q] at the left of an element = matrix @ [P; Q] at its right (Q in the x direction)."""
+    out = []
+    for sid in grid.seg_of_vessel[vi]:
+        o, n = grid.off[sid], grid.nn[sid]
+
+        def loss(e):
+            la, lb, lc = grid.end_losses.get(e, (0.0, 0.0, 0.0))
+            return np.array([[1.0, la + 2.0 * lb * abs(q_mean) + 1j * omega * lc], [0.0, 1.0]], dtype=complex)
+
+        out.append((loss(2 * sid), o))
+        out += [(M, o + k + 1) for k, M in enumerate(_cell_matrices(_segment_cells(grid, sid), omega))]
+        out.append((loss(2 * sid + 1), None))
+    return out
+
+
+def _solve_lines(grid, ctx, omega, q_bar, sources):
+    """The transmission-line network at omega > 0: (P at nodes, Q into each vessel, chains, end states)."""
+    case = grid.case
+    nodes = case.network.nodes
+    idx = {n: i for i, n in enumerate(nodes)}
+    vessels = case.network.vessels
+    nN, nV = len(nodes), len(vessels)
+    bmap = {b.node: b for b in case.boundaries}
+    chains, T = [], []
+    for vi in range(nV):
+        chain = _vessel_chain(grid, vi, omega, q_bar[vi])
+        M = np.eye(2, dtype=complex)
+        for Mk, _ in chain:
+            M = M @ Mk
+        chains.append(chain)
+        T.append(M)
+    # unknowns: node pressures, then per vessel the flow in at x = 0 and out at x = L
+    n = nN + 2 * nV
+    A = np.zeros((n, n), dtype=complex)
+    rhs = np.zeros(n, dtype=complex)
+    for k, v in enumerate(vessels):
+        qi, qo = nN + 2 * k, nN + 2 * k + 1
+        (a, b), (c, d) = T[k]
+        A[2 * k, idx[v.from_node]] = 1.0  # P_from = a P_to + b q_out
+        A[2 * k, idx[v.to_node]] -= a
+        A[2 * k, qo] = -b
+        A[2 * k + 1, qi] = 1.0  # q_in = c P_to + d q_out
+        A[2 * k + 1, idx[v.to_node]] = -c
+        A[2 * k + 1, qo] = -d
+    for nd, i in idx.items():
+        row = 2 * nV + i
+        for k, v in enumerate(vessels):  # net flow into the node from its vessels
+            if v.to_node == nd:
+                A[row, nN + 2 * k + 1] += 1.0
+            if v.from_node == nd:
+                A[row, nN + 2 * k] -= 1.0
+        bnd = bmap.get(nd)
+        role = bnd.role if bnd is not None else None
+        if role == "flow":
+            rhs[row] = -sources.get(nd, 0.0)
+        elif role == "pressure":
+            A[row, :] = 0.0
+            A[row, i] = 1.0
+            rhs[row] = sources.get(nd, 0.0)
+        elif role == "impedance":
+            A[row, :] *= -bnd.impedance(omega, ctx)
+            A[row, i] = 1.0
+    x = np.linalg.solve(A, rhs)
+    P = x[:nN]
+    ends = [(P[idx[v.to_node]], x[nN + 2 * k + 1]) for k, v in enumerate(vessels)]
+    return P, x[nN:][0::2], chains, ends
+
+
 def lumped_harmonics(grid, n_harmonics: int):
-    """The lumped network's periodic solution: [(omega_n, P_n nodes, q_n vessels)], n = 0..N, with
-    p(t) = Re sum P_n exp(i omega_n t). n = 0 is the nonlinear mean-flow solution. Computed once per grid."""
-    key = ("lumped_harmonics", n_harmonics)
+    """The network's periodic solution: [(omega_n, P_n nodes, q_n into each vessel)], n = 0..N, with
+    p(t) = Re sum P_n exp(i omega_n t). n = 0 is the nonlinear mean-flow solution of the lumped network,
+    n >= 1 the transmission-line network's response; `node_harmonics` has p and q at every grid node.
+    Computed once per grid."""
+    key = ("harmonics", n_harmonics)
     cached = getattr(grid, "_cache", {}).get(key)
     if cached is not None:
-        return cached
+        return cached[0]
     case = grid.case
     T = case.period_s
-    lumped = _vessel_lumped(grid)
     ctx = grid.boundary_ctx
+    lumped = _vessel_lumped(grid)
     prescribed = {b.node: b for b in case.boundaries if b.role != "impedance"}
     harm = {n: b.waveform.harmonics(n_harmonics) for n, b in prescribed.items()}
     P_bar, q_bar = _solve_graph(case, ctx, lumped, 0.0, None, {n: h[0].real for n, h in harm.items()}, True)
     out = [(0.0, P_bar.real.astype(complex), q_bar.real.astype(complex))]
+    along = []
     for n in range(1, n_harmonics + 1):
         w = 2.0 * math.pi * n / T
-        Pn, qn = _solve_graph(case, ctx, lumped, w, q_bar.real, {m: h[n] for m, h in harm.items()}, False)
+        Pn, qn, chains, ends = _solve_lines(grid, ctx, w, q_bar.real, {m: h[n] for m, h in harm.items()})
         out.append((w, Pn, qn))
-    grid._cache = {**getattr(grid, "_cache", {}), key: out}
+        along.append((w, chains, ends))
+    grid._cache = {**getattr(grid, "_cache", {}), key: (out, along)}
+    return out
+
+
+def node_harmonics(grid, n_harmonics: int):
+    """[(omega_n, P at every grid node, Q at every grid node)] for n >= 1 (Q in each vessel's x direction),
+    walking each vessel's chain back from the state at its x = L end."""
+    lumped_harmonics(grid, n_harmonics)
+    _, along = grid._cache[("harmonics", n_harmonics)]
+    out = []
+    NT = grid.n_nodes_total
+    for w, chains, ends in along:
+        P = np.zeros(NT, dtype=complex)
+        Q = np.zeros(NT, dtype=complex)
+        for chain, (p_end, q_end) in zip(chains, ends):
+            state = np.array([p_end, q_end], dtype=complex)
+            for M, node in reversed(chain):
+                if node is not None:
+                    P[node], Q[node] = state
+                state = M @ state
+        out.append((w, P, Q))
     return out
 
 
@@ -150,22 +268,25 @@ def initial_state(grid, *, from_rest: bool, n_harmonics: int):
 
     # every quantity at t = 0 is the sum of its harmonics' real parts
     ctx = grid.boundary_ctx
-    P0 = np.zeros(len(nodes))
-    q0 = np.zeros(len(vessels))
+    harmonics = lumped_harmonics(grid, n_harmonics)
+    _, P_mean, q_mean = harmonics[0]
+    P0, q0 = P_mean.real, q_mean.real
     omegas, outflow = [], {k: [] for k in range(len(grid.boundaries))}
-    for w, Pn, qn in lumped_harmonics(grid, n_harmonics):
-        P0 += Pn.real
-        q0 += qn.real
+    for w, Pn, qn in harmonics:
         omegas.append(w)
         for k, bnd in enumerate(grid.boundaries):
             if bnd.role == "impedance":  # the outflow's harmonic from the node pressure's
                 P = Pn[idx[bnd.node]]
                 R, p_out = bnd.mean_relation(ctx)
                 outflow[k].append((P.real - p_out) / R if w == 0.0 else P / bnd.impedance(w, ctx))
-    lumped = _vessel_lumped(grid)
-    # fill the vessels: pressure falls linearly along each vessel between its end pressures
+    # the oscillating part at every grid node, from the transmission lines
+    p_osc = np.zeros(grid.n_nodes_total)
+    q_osc = np.zeros(grid.n_nodes_total)
+    for w, Pn, Qn in node_harmonics(grid, n_harmonics):
+        p_osc += Pn.real
+        q_osc += Qn.real
+    # the mean part: pressure falls linearly along each vessel between its end pressures
     for vi, v in enumerate(vessels):
-        R, L, a, b, c = lumped[vi]
         qv = q0[vi]
         p_from, p_to = P0[idx[v.from_node]], P0[idx[v.to_node]]
         ids = grid.seg_of_vessel[vi]
@@ -182,14 +303,14 @@ def initial_state(grid, *, from_rest: bool, n_harmonics: int):
                 drop_before += interior[j - 1]
             o, n = grid.off[sid], grid.nn[sid]
             x = grid.x_node[o:o + n]
-            p = p_start - drop_before - frict * x / v.length_cm
+            p = p_start - drop_before - frict * x / v.length_cm + p_osc[o:o + n]
             s_l = 1.0 + (p - p0[o:o + n]) / (grid.seg_law[sid] * grid.f[o:o + n])
             s_l = np.maximum(s_l, 0.2)
             s = s_l if grid.seg_law[sid] > 0 else 1.0 / s_l
             A[o:o + n] = grid.A0[o:o + n] * s * s
-            Q[o:o + n] = qv
-            xprev[2 * sid] = -qv
-            xprev[2 * sid + 1] = qv
+            Q[o:o + n] = qv + q_osc[o:o + n]
+            xprev[2 * sid] = -Q[o]
+            xprev[2 * sid + 1] = Q[o + n - 1]
     for k, bnd in enumerate(grid.boundaries):
         if bnd.role == "impedance":
             row = bnd.initial_state(outflow[k], omegas, ctx)

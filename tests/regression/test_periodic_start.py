@@ -1,0 +1,45 @@
+"""The periodic start (issue 7): the linearised network (every vessel a transmission line with its own
+compliance, inertance and resistance, outlets by their impedance) solved for the inflow's harmonics puts
+the run at the periodic state (0.1 mmHg, 0.1 % mean flow) in at most 3 cycles on these cases. (From the
+earlier lumped start, without the vessels' compliance, the Boileau aortic bifurcation needed 13.)
+benchmarks/solver_speed.py prints the cycles of the larger networks too."""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import pytest
+
+from cow_pipeline.cases import build_cases
+from cow_pipeline.io.openbf import load_openbf
+from cow_pipeline.solver import simulate
+
+ROOT = Path(__file__).resolve().parents[2]
+OPENBF = ROOT / "tests" / "data" / "openbf"
+PATIENTS = ROOT / "data" / "patients"
+
+
+def patient_case(patient, scenario):
+    return next(c for c in build_cases(PATIENTS / patient / "patient.yaml") if c.metadata["scenario"] == scenario)
+
+
+CASES = {
+    "Boileau common carotid": lambda: load_openbf(OPENBF / "cca.yaml"),
+    "Boileau aortic bifurcation": lambda: load_openbf(OPENBF / "ibif.yaml"),
+    "thesis three-daughter, control": lambda: patient_case("kang2023_three_daughter", "mca_stenosis_00"),
+    "thesis three-daughter, 90 % MCA stenosis": lambda: patient_case("kang2023_three_daughter", "mca_stenosis_90"),
+    "thesis three-daughter, structured trees": lambda: patient_case("kang2023_three_daughter", "trees_mca_stenosis_00"),
+    "thesis two-daughter, 75 % MCA stenosis": lambda: patient_case("kang2023_two_daughter", "mca_stenosis_75"),
+}
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_at_most_three_cycles(name):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        case = CASES[name]()
+    case = case.with_changes(solver=case.solver.replace(probe_sampling="store", max_cycles=20))
+    r = simulate(case, store_fields=False)
+    print(f"{name}: {r.cycles} cycles, changes {[round(dp, 4) for dp, _ in r.history]} mmHg")
+    assert r.converged and r.cycles <= 3
