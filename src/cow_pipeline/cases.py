@@ -93,9 +93,15 @@ OUTLET_SPEC = (
 OUTLETS_AUTO_SPEC = (
     Param(name="kind", unit="-", default="windkessel3", kind=str, choices=("windkessel3", "structured_tree"),
           doc="outlet model"),
-    Param(name="mean_pressure_mmHg", unit="mmHg", check="positive",
+    Param(name="mean_pressure_mmHg", unit="mmHg", default=None,
           doc="target mean pressure at the outlets: each outlet's zero-frequency resistance (R1 + R2, or the "
-              "tree's Z(0)) is (p_mean - p_out) / q_k"),
+              "tree's Z(0)) is (p_mean - p_out) / q_k; or give total_resistance_dyn_s_cm5"),
+    Param(name="total_resistance_dyn_s_cm5", unit="dyn s/cm^5", default=None,
+          doc="or: the total peripheral resistance of the outlets in parallel, split so that outlet k's "
+              "resistance is R_total / s_k with s_k = r_k^n / sum r^n its flow share"),
+    Param(name="total_compliance_cm5_dyn", unit="cm^5/dyn", default=None,
+          doc="windkessel3: the total peripheral compliance, split as C_k = s_k C_total (instead of "
+              "time_constant_s); both splits keep R_k C_k = R_total C_total"),
     Param(name="p_out_mmHg", unit="mmHg", default=0.0, doc="outflow pressure"),
     Param(name="flow_split_exponent", unit="-", default=3.0, check="nonnegative",
           doc="outlet k receives q_k ~ r_k^n of the total mean inflow (n = 3: Murray's law)"),
@@ -341,7 +347,8 @@ def _auto_tree(node, r_root, R_target, p_out, tree_opts, *, blood, src):
 def _auto_outlets(network, given, raw, *, blood, src):
     """Outlets for the boundary nodes that have none: outlet k takes the share r_k^n / sum r^n of the total
     mean inflow (r_k its vessel's distal radius) and gets the zero-frequency resistance
-    R_k = (p_mean - p_out) / q_k. windkessel3: R1 = rho c0 / A0 of its vessel end (matched to the vessel, no
+    R_k = (p_mean - p_out) / q_k (or R_total / s_k from a total peripheral resistance: the same rule, since
+    p_mean - p_out = R_total q_total). windkessel3: R1 = rho c0 / A0 of its vessel end (matched to the vessel, no
     reflection of the incident wave by R1: Alastruey et al. 2007), R2 = R_k - R1, C = tau / R_k.
     structured_tree: a tree rooted at r_k with Z(0) = R_k (`_auto_tree`)."""
     import math
@@ -362,13 +369,26 @@ def _auto_outlets(network, given, raw, *, blood, src):
         v = network.vessels[vi]
         radii.append(float(v.r0_cm(v.length_cm if e == 1 else 0.0)))
     weights = [r ** d["flow_split_exponent"] for r in radii]
-    dp = (d["mean_pressure_mmHg"] - d["p_out_mmHg"]) * MMHG_DYN_CM2
+    if (d["mean_pressure_mmHg"] is None) == (d["total_resistance_dyn_s_cm5"] is None):
+        raise InputError("give exactly one of mean_pressure_mmHg or total_resistance_dyn_s_cm5", source=src,
+                         field="outlets_auto")
+    if d["total_resistance_dyn_s_cm5"] is not None:
+        if not d["total_resistance_dyn_s_cm5"] > 0:
+            raise InputError("must be positive (dyn s/cm^5)", source=src, field="outlets_auto.total_resistance_dyn_s_cm5")
+        dp = d["total_resistance_dyn_s_cm5"] * q_total  # the same split: R_k = R_total / s_k
+    else:
+        dp = (d["mean_pressure_mmHg"] - d["p_out_mmHg"]) * MMHG_DYN_CM2
     if not dp > 0:
         raise InputError("mean_pressure_mmHg must exceed p_out_mmHg", source=src, field="outlets_auto")
+    if d["total_compliance_cm5_dyn"] is not None:
+        if d["kind"] != "windkessel3" or not d["total_compliance_cm5_dyn"] > 0:
+            raise InputError("a positive total compliance, for kind: windkessel3", source=src,
+                             field="outlets_auto.total_compliance_cm5_dyn")
     out = []
     for (n, (vi, e)), r, w in zip(ends, radii, weights):
         v = network.vessels[vi]
-        q_k = q_total * w / sum(weights)
+        share = w / sum(weights)
+        q_k = q_total * share
         R = dp / q_k
         A0 = math.pi * r**2
         if d["kind"] == "structured_tree":
@@ -377,7 +397,8 @@ def _auto_outlets(network, given, raw, *, blood, src):
         if d["tree"] is not None:
             raise InputError("'tree' belongs to kind: structured_tree", source=src, field="outlets_auto.tree")
         R1 = min(blood.density_g_cm3 * float(wave_speed0(v.wall.f_dyn_cm2(r), blood.density_g_cm3)) / A0, 0.5 * R)
-        out.append(Windkessel3(node=n, R1_dyn_s_cm5=R1, R2_dyn_s_cm5=R - R1, C_cm5_dyn=d["time_constant_s"] / R,
+        C = d["time_constant_s"] / R if d["total_compliance_cm5_dyn"] is None else share * d["total_compliance_cm5_dyn"]
+        out.append(Windkessel3(node=n, R1_dyn_s_cm5=R1, R2_dyn_s_cm5=R - R1, C_cm5_dyn=C,
                                p_out_dyn_cm2=d["p_out_mmHg"] * MMHG_DYN_CM2))
     return tuple(out)
 

@@ -29,8 +29,8 @@ SOLVER_SPEC = (
               "of the Windkessel pressures; 'rest' = p = p0, q = 0"),
     Param(name="start_harmonics", unit="-", default=24, kind=int, doc="harmonics in the periodic start estimate"),
     Param(name="store_dt_s", unit="s", default=1.0e-3, check="positive",
-          doc="sampling interval of stored waveforms and fields (rounded to whole time steps; "
-              "set to dt for the solver's own resolution)"),
+          doc="sampling interval of stored waveforms and fields (rounded to divide the period; samples are "
+              "interpolated between time steps; for the solver's own resolution use probe_sampling: step)"),
     Param(name="probe_sampling", unit="-", default="store", kind=str, choices=("store", "step"),
           doc="how often the probe series are recorded: 'store' every store_dt_s (as the fields), 'step' at "
               "every solver step (what wave intensity analysis needs: differences over the solver's own dt); "

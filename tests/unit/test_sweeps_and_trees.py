@@ -6,11 +6,15 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
-from cow_pipeline.cases import build_cases
+from cow_pipeline.cases import _auto_outlets, build_cases, network_from_rows
 from cow_pipeline.cli import main
+from cow_pipeline.network import Blood, Friction, Wall
+from cow_pipeline.physics.boundary import BoundaryContext, FlowInlet
+from cow_pipeline.physics.inflow import PeriodicWaveform
 
 ROOT = Path(__file__).resolve().parents[2]
 THREE = ROOT / "data" / "patients" / "kang2023_three_daughter"
@@ -121,3 +125,23 @@ def test_bad_trees_are_refused(tmp_path, capsys, tree, words):
         assert w in err, err
     assert "scenarios[1].outlets[0].tree" in err
     assert "Traceback" not in err and not (tmp_path / "out").exists()
+
+
+def test_outlets_auto_splits_a_total_resistance_and_compliance(tmp_path):
+    """Trees or Windkessels from a total peripheral R and C: in parallel they give back R_total and C_total."""
+    rows = [{"name": f"v{i}", "from": "in" if i == 0 else "j", "to": "j" if i == 0 else f"out{i}", "length_cm": 2.0,
+             "r_proximal_cm": r, "r_distal_cm": r} for i, r in enumerate((0.3, 0.2, 0.15, 0.1))]
+    net = network_from_rows(rows, wall=Wall(), friction=Friction(), source="test")
+    inlet = FlowInlet(node="in", waveform=PeriodicWaveform.fourier(1.0, [5.0], []))
+    ctx = BoundaryContext(rho_g_cm3=1.06, mu_g_cm_s=0.0488, period_s=1.0)
+    R_total, C_total = 2.0e4, 1.0e-4
+    for kind, extra in (("windkessel3", {"total_compliance_cm5_dyn": C_total}), ("structured_tree", {})):
+        out = _auto_outlets(net, [inlet], {"kind": kind, "total_resistance_dyn_s_cm5": R_total, **extra},
+                            blood=Blood(), src="test")
+        R = [b.mean_relation(ctx)[0] for b in out]
+        assert 1.0 / sum(1.0 / x for x in R) == pytest.approx(R_total, rel=1e-9)
+        # shares r^3: R_k r_k^3 is the same for every outlet
+        r3 = [0.2**3, 0.15**3, 0.1**3]
+        assert np.allclose(np.array(R) * np.array(r3), R[0] * r3[0], rtol=1e-9)
+        if kind == "windkessel3":
+            assert sum(b.C_cm5_dyn for b in out) == pytest.approx(C_total, rel=1e-12)

@@ -62,15 +62,20 @@ def summary_dict(result) -> dict:
 
 
 def write_waveforms_csv(path: Path, result) -> None:
-    """The probe series at the storage interval (every `store_stride`-th probe sample)."""
-    k0 = result.store_stride
-    t = result.t_s[::k0]
+    """The probe series at the stored times (probes recorded at every step are interpolated to them)."""
+    t = result.field_t_s
+    same = len(result.t_s) == len(t) and np.allclose(result.t_s, t)
+
+    def at_store(series):
+        return series if same else np.interp(t, result.t_s, series)
+
     with open(path, "w") as fh:
         fh.write(",".join(WAVEFORM_COLUMNS) + "\n")
         for k, pr in enumerate(result.probes):
-            a = result.probe_a[k, ::k0]
-            q = result.probe_q[k, ::k0]
-            block = np.column_stack([np.full_like(t, pr.x_cm), t, result.probe_p[k, ::k0] / MMHG_DYN_CM2, q, a, q / a])
+            a = at_store(result.probe_a[k])
+            q = at_store(result.probe_q[k])
+            p = at_store(result.probe_p[k]) / MMHG_DYN_CM2
+            block = np.column_stack([np.full_like(t, pr.x_cm), t, p, q, a, q / a])
             for r in block:
                 fh.write(f"{pr.vessel},{r[0]:.6g},{r[1]:.6g},{r[2]:.6g},{r[3]:.6g},{r[4]:.6g},{r[5]:.6g}\n")
 

@@ -147,6 +147,12 @@ def taper_coefficients(law: int, f, df_dx, A0, dA0_dx, rho):
     return f * dA0_dx / rho, A0 * df_dx / rho
 
 
+def pressure_array(A, A0, f, law, p0):
+    """`pressure` over numpy arrays (broadcasting; law +-1 per element) [dyn/cm^2]."""
+    s = np.sqrt(A / A0)
+    return p0 + law * f * (np.where(law > 0, s, 1.0 / s) - 1.0)
+
+
 @njit(cache=True)
 def wave_speed_array(A, A0, f, law, rho):
     """`wave_speed` over arrays of equal length (A, A0, f, law per sample) [cm/s]."""

@@ -366,15 +366,31 @@ def max_courant(A, Q, off, nn, dx, seg_law, invA0, f, rho, dt, out_seg):
 
 
 @njit(cache=True)
+def _store_sample(A, Q, An, Qn, w, k, probe_i, probe_w, probes, probe_A, probe_Q, field_A, field_Q, store_fields):
+    """Sample k of the stored series: (1 - w) (A, Q) + w (An, Qn) at every probe (if `probes`) and node."""
+    if probes:
+        for p in range(probe_i.shape[0]):
+            i = probe_i[p]
+            v = probe_w[p]
+            probe_A[p, k] = (1.0 - w) * ((1.0 - v) * A[i] + v * A[i + 1]) + w * ((1.0 - v) * An[i] + v * An[i + 1])
+            probe_Q[p, k] = (1.0 - w) * ((1.0 - v) * Q[i] + v * Q[i + 1]) + w * ((1.0 - v) * Qn[i] + v * Qn[i + 1])
+    if store_fields:
+        for i in range(A.shape[0]):
+            field_A[k, i] = (1.0 - w) * A[i] + w * An[i]
+            field_Q[k, i] = (1.0 - w) * Q[i] + w * Qn[i]
+
+
+@njit(cache=True)
 def run_steps(A, Q, An, Qn, nsteps, dt, rho, off, nn, dx, seg_law, seg_p0, krc, krs,
               invA0, f, dA0, df, bco, sqA0, t1, t2, invA0h, bcoh, sqA0h, t1h, t2h,
               total_pressure, jptr, jend, loss_a, loss_b, loss_c, xprev,
               bend, bcode, bpar, bstate, bwave, bqsum, bpsum,
-              probe_i, probe_w, probe_every, store_every, probe_A, probe_Q, field_A, field_Q, store_fields,
+              probe_i, probe_w, probe_every_step, store_t, probe_A, probe_Q, field_A, field_Q, store_fields,
               tol, maxit, cfl_every, status, fstatus):
-    """Advance `nsteps` steps of size dt from the state (A, Q). Probe samples are taken at steps that are
-    multiples of `probe_every`, field samples at multiples of `store_every` (before stepping), so a cycle
-    gives nsteps / probe_every probe samples and nsteps / store_every field samples."""
+    """Advance `nsteps` steps of size dt from the state (A, Q). Stored samples are taken at the times
+    `store_t` (from 0, within the cycle), interpolated linearly between the two steps around each, so the
+    time step need not divide the storage interval; with `probe_every_step` the probes are recorded at
+    every step instead (before it), else with the stored samples."""
     ne_max = 1
     for jn in range(jptr.shape[0] - 1):
         ne_max = max(ne_max, jptr[jn + 1] - jptr[jn])
@@ -409,20 +425,18 @@ def run_steps(A, Q, An, Qn, nsteps, dt, rho, off, nn, dx, seg_law, seg_p0, krc, 
             krs_n[i] = krs[s]
             interior[i] = i > off[s] and i < off[s] + nn[s] - 1
             half_valid[i] = i < off[s] + nn[s] - 1
+    ks = 0  # the next stored sample
     for step in range(nsteps):
-        if step % probe_every == 0:
-            k = step // probe_every
+        if probe_every_step:
             for p in range(probe_i.shape[0]):
                 i = probe_i[p]
                 w = probe_w[p]
-                probe_A[p, k] = (1.0 - w) * A[i] + w * A[i + 1]
-                probe_Q[p, k] = (1.0 - w) * Q[i] + w * Q[i + 1]
-        if step % store_every == 0:
-            k = step // store_every
-            if store_fields:
-                for i in range(A.shape[0]):
-                    field_A[k, i] = A[i]
-                    field_Q[k, i] = Q[i]
+                probe_A[p, step] = (1.0 - w) * A[i] + w * A[i + 1]
+                probe_Q[p, step] = (1.0 - w) * Q[i] + w * Q[i + 1]
+        if step == 0 and store_t.shape[0] > 0 and store_t[0] <= 0.0:
+            _store_sample(A, Q, A, Q, 0.0, 0, probe_i, probe_w, not probe_every_step, probe_A, probe_Q, field_A,
+                          field_Q, store_fields)
+            ks = 1
         if cfl_every > 0 and step % cfl_every == 0:
             cmax = max_courant(A, Q, off, nn, dx, seg_law, invA0, f, rho, dt, seg_out)
             if not (cmax <= 1.0):
@@ -448,6 +462,12 @@ def run_steps(A, Q, An, Qn, nsteps, dt, rho, off, nn, dx, seg_law, seg_p0, krc, 
                         bwave, loss_a, loss_b, loss_c, xprev, tol, maxit, status, fstatus, step, bqsum, bpsum)
         if status[0] != OK:
             return
+        # stored samples that fall in (t^n, t^n+1]: the state interpolated between the two steps
+        t_next = (step + 1) * dt
+        while ks < store_t.shape[0] and store_t[ks] <= t_next + 1e-9 * dt:
+            _store_sample(A, Q, An, Qn, (store_t[ks] - step * dt) / dt, ks, probe_i, probe_w, not probe_every_step,
+                          probe_A, probe_Q, field_A, field_Q, store_fields)
+            ks += 1
         # the new state becomes the current one (swap references; no copy)
         A, An = An, A
         Q, Qn = Qn, Q

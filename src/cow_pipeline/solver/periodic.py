@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError, NumericalError
+from ..physics import wall as wall_law
 from ..units import MMHG_DYN_CM2
 from . import kernels
 from .grid import Grid
@@ -25,8 +26,7 @@ class SimulationResult:
     probe_p: np.ndarray  # (n_probes, n_probe_samples) dyn/cm^2
     probe_q: np.ndarray  # ml/s
     probe_a: np.ndarray  # cm^2
-    field_t_s: np.ndarray  # (n_store,) times of the field samples (every store_dt_s)
-    store_stride: int  # probe samples per stored sample: t_s[::store_stride] == field_t_s
+    field_t_s: np.ndarray  # (n_store,) times of the stored samples (every store_dt_s, interpolated in time)
     field_A: np.ndarray | None  # (n_store, n_nodes)
     field_Q: np.ndarray | None
     field_p: np.ndarray | None  # dyn/cm^2
@@ -91,14 +91,14 @@ class Simulation:
 
     def _set_time_step(self, dt_target: float) -> None:
         s, g, T = self.case.solver, self.grid, self.period_s
-        n_store = max(1, int(round(T / s.store_dt_s)))
-        store_every = max(1, int(math.ceil((T / n_store) / dt_target - 1e-9)))
-        self.n_store = n_store
-        self.store_every = store_every
-        self.nsteps = n_store * store_every
+        # the period is a whole number of steps (dt lowered by less than one part in nsteps); stored samples
+        # are interpolated between steps, so the storage interval costs no step (issue 7)
+        self.nsteps = max(1, int(math.ceil(T / dt_target - 1e-9)))
+        self.n_store = max(1, int(round(T / s.store_dt_s)))
+        self.store_t = np.arange(self.n_store) * (T / self.n_store)
         # probes at every step for wave intensity (solver.probe_sampling = step), else with the fields
-        self.probe_every = 1 if s.probe_sampling == "step" else store_every
-        self.n_probe = self.nsteps // self.probe_every
+        self.probe_every_step = s.probe_sampling == "step"
+        self.n_probe = self.nsteps if self.probe_every_step else self.n_store
         self.dt = T / self.nsteps
         # prescribed waveforms sampled at every step of the cycle (t^0 .. t^nsteps)
         t = np.arange(self.nsteps + 1) * self.dt
@@ -146,13 +146,11 @@ class Simulation:
         seg_of_node = np.repeat(np.arange(len(g.segments)), g.nn)
         law_p = g.seg_law[seg_of_node[pi]]
         p0_p = g.seg_p0[seg_of_node[pi]]
-        invA0_p = 1.0 / ((1 - pw) * g.A0[pi] + pw * g.A0[pi + 1 if NT > 1 else pi])
+        A0_p = (1 - pw) * g.A0[pi] + pw * g.A0[pi + 1 if NT > 1 else pi]
         f_p = (1 - pw) * g.f[pi] + pw * g.f[np.minimum(pi + 1, NT - 1)]
 
         def probe_pressure(Ap):
-            sq = np.sqrt(Ap * invA0_p[:, None])
-            return p0_p[:, None] + np.where(law_p[:, None] > 0, f_p[:, None] * (sq - 1.0),
-                                             f_p[:, None] * (1.0 - 1.0 / sq))
+            return wall_law.pressure_array(Ap, A0_p[:, None], f_p[:, None], law_p[:, None], p0_p[:, None])
 
         vessels = case.network.vessels
         mids = [min((k for k, p in enumerate(g.probes) if p.vessel == v.name),
@@ -164,13 +162,14 @@ class Simulation:
         cycles = 0
         bqsum = np.zeros(nb)
         bpsum = np.zeros(nb)
+
         for cycle in range(1, s.max_cycles + 1):
             bqsum[:] = 0.0
             bpsum[:] = 0.0
             kernels.run_steps(A, Q, An, Qn, self.nsteps, self.dt, g.rho, g.off, g.nn, g.dx, g.seg_law, g.seg_p0,
                               g.krc, g.krs, g.invA0, g.f, g.dA0, g.df, g.bco, g.sqA0, g.t1, g.t2, g.invA0h, g.bcoh, g.sqA0h,
                               g.t1h, g.t2h, s.junction_pressure == "total", g.jptr, g.jend, g.loss_a, g.loss_b, g.loss_c, xprev, g.bend, g.bcode,
-                              g.bpar, bstate, self.bwave, bqsum, bpsum, pi, pw, self.probe_every, self.store_every, probe_A,
+                              g.bpar, bstate, self.bwave, bqsum, bpsum, pi, pw, self.probe_every_step, self.store_t, probe_A,
                               probe_Q, field_A, field_Q, store_fields, s.newton_tol_rel, s.newton_max_iter,
                               s.cfl_check_every, status, fstatus)
             cycles = cycle
@@ -199,9 +198,8 @@ class Simulation:
         dx_by_vessel = {v.name: float(g.dx[g.seg_of_vessel[i][0]]) for i, v in enumerate(vessels)}
         return SimulationResult(
             case_name=case.name,
-            t_s=np.arange(self.n_probe) * self.probe_every * self.dt,
-            field_t_s=np.arange(self.n_store) * self.store_every * self.dt,
-            store_stride=self.store_every // self.probe_every,
+            t_s=np.arange(self.nsteps) * self.dt if self.probe_every_step else self.store_t.copy(),
+            field_t_s=self.store_t.copy(),
             probes=g.probes, probe_p=p, probe_q=probe_Q.copy(), probe_a=probe_A.copy(),
             field_A=field_A if store_fields else None, field_Q=field_Q if store_fields else None,
             field_p=self._field_pressure(field_A) if store_fields else None,
@@ -218,8 +216,7 @@ class Simulation:
         g = self.grid
         law = np.repeat(g.seg_law, g.nn)[None, :]
         p0 = np.repeat(g.seg_p0, g.nn)[None, :]
-        sq = np.sqrt(field_A * g.invA0[None, :])
-        return p0 + np.where(law > 0, g.f * (sq - 1.0), g.f * (1.0 - 1.0 / sq))
+        return wall_law.pressure_array(field_A, g.A0[None, :], g.f[None, :], law, p0)
 
     def _numerical_error(self, status, fstatus, cycle) -> NumericalError:
         g = self.grid
