@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
+from ..physics.wall import wave_speed0
 from ..units import KG_M3_G_CM3, M3_ML, M3_PA_CM5_DYN, M_CM, PA_DYN_CM2, PA_S_G_CM_S, PA_S_M3_DYN_S_CM5
 
 log = logging.getLogger(__name__)
@@ -209,7 +210,7 @@ def load_openbf(path) -> "Case":  # noqa: F821
             continue
         # outlet at tn: Z0 = rho c0 / A0 at the distal end
         a0 = math.pi * r_d**2
-        c0 = math.sqrt(wall_f / (2.0 * rho))
+        c0 = float(wave_speed0(wall_f, rho))
         z0 = rho * c0 / a0  # dyn s / cm^5
         bc, split = _outlet(v, z0, src)
         if split is not None:

@@ -147,6 +147,14 @@ def taper_coefficients(law: int, f, df_dx, A0, dA0_dx, rho):
     return f * dA0_dx / rho, A0 * df_dx / rho
 
 
+def area_from_pressure_array(p, A0, f, law, p0, *, min_stretch=0.0):
+    """`area_from_pressure` over numpy arrays; s^L = 1 + (p - p0) / (L f) is floored at `min_stretch`
+    (a start or CFL estimate far outside the law's range then gets a finite area instead of none)."""
+    sl = np.maximum(1.0 + (p - p0) / (law * f), min_stretch)
+    s = np.where(law > 0, sl, 1.0 / sl)
+    return A0 * s * s
+
+
 def pressure_array(A, A0, f, law, p0):
     """`pressure` over numpy arrays (broadcasting; law +-1 per element) [dyn/cm^2]."""
     s = np.sqrt(A / A0)

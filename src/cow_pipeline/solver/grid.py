@@ -18,6 +18,7 @@ from ..errors import InputError
 from ..physics import boundary as bc
 from ..physics.friction import friction_coefficients
 from ..physics.stenosis import young_tsai
+from ..physics import wall as wall_law
 from ..physics.wall import LAW_SIGN, taper_coefficients
 
 MIN_NODES = 5
@@ -272,19 +273,16 @@ class Grid:
                 lo_hi_q = ranges[seg.vessel]
                 p = lo_hi_q[pick]
                 o, n = self.off[si], self.nn[si]
-                law = self.seg_law[si]
-                sl = np.maximum(1.0 + (p - self.seg_p0[si]) / (law * self.f[o:o + n]), 0.3)
-                sv = sl if law > 0 else 1.0 / sl
-                A[o:o + n] = self.A0[o:o + n] * sv * sv
+                A[o:o + n] = wall_law.area_from_pressure_array(p, self.A0[o:o + n], self.f[o:o + n],
+                                                               self.seg_law[si], self.seg_p0[si], min_stretch=0.3)
                 Q[o:o + n] = lo_hi_q[2]
             dts.append(self.max_stable_dt(A, Q))
         return min(dts)
 
     def max_stable_dt(self, A: np.ndarray, Q: np.ndarray) -> float:
         """The CFL bound (2.22) for the state (A, Q)."""
-        s = np.sqrt(A * self.invA0)
-        law = np.repeat(self.seg_law, self.nn)
-        c = np.sqrt(self.f * np.where(law > 0, s, 1.0 / s) / (2.0 * self.rho))
+        law = np.repeat(self.seg_law, self.nn).astype(np.int64)
+        c = wall_law.wave_speed_array(np.ascontiguousarray(A, dtype=float), self.A0, self.f, law, self.rho)
         lam = np.abs(Q / A) + c
         dx = np.repeat(self.dx, self.nn)
         return float(np.min(dx / lam))

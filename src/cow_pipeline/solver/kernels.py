@@ -14,10 +14,12 @@ status[2] = step; fstatus[0] = the offending value.
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 import numpy as np
 from numba import njit
 
+from ..physics import wall as wall_law
 from ..physics.boundary import CODE_FLOW, CODE_IMPEDANCE, CODE_PRESSURE
 
 OK, BAD_AREA, CFL_VIOLATION, JUNCTION_NEWTON, BOUNDARY_NEWTON = 0, 1, 2, 3, 4
@@ -100,10 +102,7 @@ def _report_bad(An, Ah, invA0, invA0h, interior, half_valid, off, nn, step, stat
 
 @njit(cache=True, inline="always")
 def _c(A, invA0, f, law, rho):
-    s = math.sqrt(A * invA0)
-    if law > 0:
-        return math.sqrt(f * s / (2.0 * rho))
-    return math.sqrt(f / (s * 2.0 * rho))
+    return wall_law.wave_speed(A, 1.0 / invA0, f, law, rho)
 
 
 @njit(cache=True)
@@ -281,15 +280,13 @@ def boundary_update(An, Qn, A, Q, off, nn, dx, seg_law, seg_p0, krc, krs, invA0,
         code = bcode[b]
         if code == CODE_PRESSURE:
             pb = bwave[b, step + 1]
-            sl = 1.0 + (pb - seg_p0[s]) / (law * f[ib])
-            if sl <= 0.0:
+            Ab = wall_law.area_from_pressure(pb, 1.0 / invA0[ib], f[ib], law, seg_p0[s])
+            if Ab <= 0.0:  # no area has this pressure under the tube law
                 status[0] = BOUNDARY_NEWTON
                 status[1] = b
                 status[2] = step
                 fstatus[0] = pb
                 return
-            sv = sl if law > 0 else 1.0 / sl
-            Ab = sv * sv / invA0[ib]
         else:
             # scalar Newton on the end area
             if code == CODE_FLOW:
@@ -380,17 +377,41 @@ def _store_sample(A, Q, An, Qn, w, k, probe_i, probe_w, probes, probe_A, probe_Q
             field_Q[k, i] = (1.0 - w) * Q[i] + w * Qn[i]
 
 
+# The step's arrays, grouped by what they describe (numba takes named tuples of arrays as they are).
+GridArrays = namedtuple("GridArrays", "rho off nn dx seg_law seg_p0 krc krs invA0 f dA0 df bco sqA0 t1 t2 invA0h "
+                                      "bcoh sqA0h t1h t2h")
+JunctionArrays = namedtuple("JunctionArrays", "total_pressure jptr jend loss_a loss_b loss_c")
+BoundaryArrays = namedtuple("BoundaryArrays", "bend bcode bpar bwave")
+StateArrays = namedtuple("StateArrays", "A Q An Qn xprev bstate")
+Recording = namedtuple("Recording", "probe_i probe_w probe_every_step store_t probe_A probe_Q field_A field_Q "
+                                    "store_fields bqsum bpsum")
+Controls = namedtuple("Controls", "nsteps dt tol maxit cfl_every status fstatus")
+
+
 @njit(cache=True)
-def run_steps(A, Q, An, Qn, nsteps, dt, rho, off, nn, dx, seg_law, seg_p0, krc, krs,
-              invA0, f, dA0, df, bco, sqA0, t1, t2, invA0h, bcoh, sqA0h, t1h, t2h,
-              total_pressure, jptr, jend, loss_a, loss_b, loss_c, xprev,
-              bend, bcode, bpar, bstate, bwave, bqsum, bpsum,
-              probe_i, probe_w, probe_every_step, store_t, probe_A, probe_Q, field_A, field_Q, store_fields,
-              tol, maxit, cfl_every, status, fstatus):
-    """Advance `nsteps` steps of size dt from the state (A, Q). Stored samples are taken at the times
-    `store_t` (from 0, within the cycle), interpolated linearly between the two steps around each, so the
-    time step need not divide the storage interval; with `probe_every_step` the probes are recorded at
-    every step instead (before it), else with the stored samples."""
+def run_steps(grid, junctions, boundaries, state, rec, ctl):
+    """Advance `ctl.nsteps` steps of size `ctl.dt` from `state`. Stored samples are taken at the times
+    `rec.store_t` (from 0, within the cycle), interpolated linearly between the two steps around each, so
+    the time step need not divide the storage interval; with `rec.probe_every_step` the probes are recorded
+    at every step instead (before it), else with the stored samples. The outcome is in `ctl.status`."""
+    return _run_steps(state.A, state.Q, state.An, state.Qn, ctl.nsteps, ctl.dt, grid.rho, grid.off, grid.nn, grid.dx,
+                      grid.seg_law, grid.seg_p0, grid.krc, grid.krs, grid.invA0, grid.f, grid.dA0, grid.df, grid.bco,
+                      grid.sqA0, grid.t1, grid.t2, grid.invA0h, grid.bcoh, grid.sqA0h, grid.t1h, grid.t2h,
+                      junctions.total_pressure, junctions.jptr, junctions.jend, junctions.loss_a, junctions.loss_b,
+                      junctions.loss_c, state.xprev, boundaries.bend, boundaries.bcode, boundaries.bpar, state.bstate,
+                      boundaries.bwave, rec.bqsum, rec.bpsum, rec.probe_i, rec.probe_w, rec.probe_every_step,
+                      rec.store_t, rec.probe_A, rec.probe_Q, rec.field_A, rec.field_Q, rec.store_fields, ctl.tol,
+                      ctl.maxit, ctl.cfl_every, ctl.status, ctl.fstatus)
+
+
+@njit(cache=True)
+def _run_steps(A, Q, An, Qn, nsteps, dt, rho, off, nn, dx, seg_law, seg_p0, krc, krs,
+               invA0, f, dA0, df, bco, sqA0, t1, t2, invA0h, bcoh, sqA0h, t1h, t2h,
+               total_pressure, jptr, jend, loss_a, loss_b, loss_c, xprev,
+               bend, bcode, bpar, bstate, bwave, bqsum, bpsum,
+               probe_i, probe_w, probe_every_step, store_t, probe_A, probe_Q, field_A, field_Q, store_fields,
+               tol, maxit, cfl_every, status, fstatus):
+    """`run_steps` with the arrays unpacked (the compiled loop)."""
     ne_max = 1
     for jn in range(jptr.shape[0] - 1):
         ne_max = max(ne_max, jptr[jn + 1] - jptr[jn])

@@ -156,22 +156,27 @@ class Simulation:
         mids = [min((k for k, p in enumerate(g.probes) if p.vessel == v.name),
                     key=lambda k: abs(g.probes[k].x_cm - 0.5 * v.length_cm)) for v in vessels]
         q_in_mean = sum(abs(b.mean_flow()) for b in g.boundaries if b.role == "flow") or 1.0
+        bqsum = np.zeros(nb)
+        bpsum = np.zeros(nb)
+        # the step's arrays, grouped as the kernel takes them
+        grid_arrays = kernels.GridArrays(g.rho, g.off, g.nn, g.dx, g.seg_law, g.seg_p0, g.krc, g.krs, g.invA0, g.f,
+                                         g.dA0, g.df, g.bco, g.sqA0, g.t1, g.t2, g.invA0h, g.bcoh, g.sqA0h, g.t1h, g.t2h)
+        junctions = kernels.JunctionArrays(s.junction_pressure == "total", g.jptr, g.jend, g.loss_a, g.loss_b, g.loss_c)
+        boundaries = kernels.BoundaryArrays(g.bend, g.bcode, g.bpar, self.bwave)
+        state = kernels.StateArrays(A, Q, An, Qn, xprev, bstate)
+        rec = kernels.Recording(pi, pw, self.probe_every_step, self.store_t, probe_A, probe_Q, field_A, field_Q,
+                                store_fields, bqsum, bpsum)
+        ctl = kernels.Controls(self.nsteps, self.dt, s.newton_tol_rel, s.newton_max_iter, s.cfl_check_every, status,
+                               fstatus)
         prev_p = prev_qm = None
         history = []
         converged = False
         cycles = 0
-        bqsum = np.zeros(nb)
-        bpsum = np.zeros(nb)
 
         for cycle in range(1, s.max_cycles + 1):
             bqsum[:] = 0.0
             bpsum[:] = 0.0
-            kernels.run_steps(A, Q, An, Qn, self.nsteps, self.dt, g.rho, g.off, g.nn, g.dx, g.seg_law, g.seg_p0,
-                              g.krc, g.krs, g.invA0, g.f, g.dA0, g.df, g.bco, g.sqA0, g.t1, g.t2, g.invA0h, g.bcoh, g.sqA0h,
-                              g.t1h, g.t2h, s.junction_pressure == "total", g.jptr, g.jend, g.loss_a, g.loss_b, g.loss_c, xprev, g.bend, g.bcode,
-                              g.bpar, bstate, self.bwave, bqsum, bpsum, pi, pw, self.probe_every_step, self.store_t, probe_A,
-                              probe_Q, field_A, field_Q, store_fields, s.newton_tol_rel, s.newton_max_iter,
-                              s.cfl_check_every, status, fstatus)
+            kernels.run_steps(grid_arrays, junctions, boundaries, state, rec, ctl)
             cycles = cycle
             if status[0] == kernels.CFL_VIOLATION:
                 raise _CflViolation(self._numerical_error(status, fstatus, cycle), float(fstatus[0]))

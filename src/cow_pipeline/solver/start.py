@@ -15,6 +15,8 @@ import math
 
 import numpy as np
 
+from ..physics import wall as wall_law
+
 
 
 def _vessel_lumped(grid):
@@ -304,10 +306,8 @@ def initial_state(grid, *, from_rest: bool, n_harmonics: int):
             o, n = grid.off[sid], grid.nn[sid]
             x = grid.x_node[o:o + n]
             p = p_start - drop_before - frict * x / v.length_cm + p_osc[o:o + n]
-            s_l = 1.0 + (p - p0[o:o + n]) / (grid.seg_law[sid] * grid.f[o:o + n])
-            s_l = np.maximum(s_l, 0.2)
-            s = s_l if grid.seg_law[sid] > 0 else 1.0 / s_l
-            A[o:o + n] = grid.A0[o:o + n] * s * s
+            A[o:o + n] = wall_law.area_from_pressure_array(p, grid.A0[o:o + n], grid.f[o:o + n], grid.seg_law[sid],
+                                                           p0[o:o + n], min_stretch=0.2)
             Q[o:o + n] = qv + q_osc[o:o + n]
             xprev[2 * sid] = -Q[o]
             xprev[2 * sid + 1] = Q[o + n - 1]
