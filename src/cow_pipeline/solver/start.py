@@ -43,6 +43,24 @@ def _vessel_lumped(grid):
     return out
 
 
+def _node_condition(M, rhs, row, i, bnd, omega, ctx, source):
+    """Make row `row` (which holds node i's balance: the net flow into it from its vessels) the node's
+    condition: a junction keeps the balance = 0; a flow inlet adds its flow; a prescribed pressure fixes
+    P_i; an impedance outlet sets P_i = p_out + Z(omega) (net inflow) (p_out only in the mean)."""
+    role = bnd.role if bnd is not None else None
+    if role == "flow":
+        rhs[row] = -source
+    elif role == "pressure":
+        M[row, :] = 0.0
+        M[row, i] = 1.0
+        rhs[row] = source
+    elif role == "impedance":
+        R, p_out = bnd.mean_relation(ctx)
+        M[row, :] *= -(bnd.impedance(omega, ctx) if omega > 0 else R)
+        M[row, i] = 1.0
+        rhs[row] = p_out if omega == 0 else 0.0
+
+
 def _solve_graph(case, ctx, lumped, omega, q_bar, sources, nonlinear):
     """Solve the lumped graph at angular frequency omega. `sources`: node -> prescribed value
     (flow into the network for flow inlets, pressure for pressure nodes). Returns (P nodes, q vessels)."""
@@ -73,19 +91,7 @@ def _solve_graph(case, ctx, lumped, omega, q_bar, sources, nonlinear):
                     M[row, nN + k] += 1.0
                 if v.from_node == n:
                     M[row, nN + k] -= 1.0
-            bnd = bmap.get(n)
-            role = bnd.role if bnd is not None else None
-            if role == "flow":
-                rhs[row] = -sources.get(n, 0.0)
-            elif role == "pressure":
-                M[row, :] = 0.0
-                M[row, i] = 1.0
-                rhs[row] = sources.get(n, 0.0)
-            elif role == "impedance":
-                z = bnd.impedance(omega, ctx) if omega > 0 else bnd.mean_relation(ctx)[0]
-                M[row, :] *= -z
-                M[row, i] = 1.0
-                rhs[row] = bnd.mean_relation(ctx)[1] if omega == 0 else 0.0
+            _node_condition(M, rhs, row, i, bmap.get(n), omega, ctx, sources.get(n, 0.0))
         x = np.linalg.solve(M, rhs)
         q_new = x[nN:].real if omega == 0 else q
         if omega > 0 or not nonlinear or np.max(np.abs(q_new - q)) <= 1e-12 * (1.0 + np.max(np.abs(q_new))):
@@ -171,17 +177,7 @@ def _solve_lines(grid, ctx, omega, q_bar, sources):
                 A[row, nN + 2 * k + 1] += 1.0
             if v.from_node == nd:
                 A[row, nN + 2 * k] -= 1.0
-        bnd = bmap.get(nd)
-        role = bnd.role if bnd is not None else None
-        if role == "flow":
-            rhs[row] = -sources.get(nd, 0.0)
-        elif role == "pressure":
-            A[row, :] = 0.0
-            A[row, i] = 1.0
-            rhs[row] = sources.get(nd, 0.0)
-        elif role == "impedance":
-            A[row, :] *= -bnd.impedance(omega, ctx)
-            A[row, i] = 1.0
+        _node_condition(A, rhs, row, i, bmap.get(nd), omega, ctx, sources.get(nd, 0.0))
     x = np.linalg.solve(A, rhs)
     P = x[:nN]
     ends = [(P[idx[v.to_node]], x[nN + 2 * k + 1]) for k, v in enumerate(vessels)]
