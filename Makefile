@@ -25,9 +25,13 @@ browser:
 	    || echo "warning: could not install chromium; the browser test will be skipped"; \
 	else echo "note: chromium/chromedriver missing and not root: the report browser test will be skipped"; fi
 
+# every bundled patient (thesis models, TopCoW CT and MR label maps, the VMTK carotid surface) through the
+# whole workflow; --keep-going: a patient that fails does not stop the others (the cohort report lists it)
 demo: $(STAMP)
-	$(BIN)/snakemake --cores 2 --snakefile Snakefile
-	@echo "Reports:"; for f in results/*/report.html; do echo "  $$PWD/$$f"; done
+	@$(BIN)/snakemake --cores 2 --keep-going --snakefile Snakefile; status=$$?; \
+	echo "Patient reports (self-contained, open offline in any browser):"; \
+	for f in results/*/report.html; do case $$f in results/cohort/*) ;; *) echo "  $$PWD/$$f";; esac; done; \
+	echo "Cohort report: $$PWD/results/cohort/report.html"; exit $$status
 
 test: $(STAMP) browser
 	$(BIN)/python -m pytest -q tests

@@ -15,6 +15,7 @@ report: "workflow/report/workflow.rst"
 
 
 include: "workflow/rules/common.smk"
+include: "workflow/rules/check.smk"
 include: "workflow/rules/geometry.smk"
 include: "workflow/rules/cases.smk"
 include: "workflow/rules/simulate.smk"
@@ -22,8 +23,39 @@ include: "workflow/rules/analyse.smk"
 include: "workflow/rules/report.smk"
 
 
+# the cohort summary is quick and reads every patient's results: on a cluster it runs where snakemake runs
+localrules:
+    all,
+    cohort,
+    geometry_all,
+
+
 rule all:
     input:
         geometry_targets(),
         all_targets(),
     default_target: True
+
+
+# At the end, one line per patient (cases simulated, failures, where the report is). When a job failed
+# (with --keep-going the others have finished by now) the cohort rule could not run: the cohort report is
+# built here from what exists, listing the failed patients with the reason from their logs.
+STATUS = f"{COW} status {RESULTS} --patients {' '.join(cohort_patients())}"
+
+
+onsuccess:
+    if cohort_patients():
+        shell(STATUS)
+
+
+onerror:
+    if cohort_patients():
+        cohort_dir = os.path.join(RESULTS, "cohort")
+        cohort_log = os.path.join(RESULTS, "logs", "cohort.log")
+        shell(
+            f"mkdir -p {os.path.dirname(cohort_log)} && {COW} cohort {RESULTS} --out {cohort_dir} "
+            f"--patients {' '.join(cohort_patients())} > {cohort_log} 2>&1 "
+            f"&& echo 'cohort report (with the failed patients listed): {cohort_dir}/report.html' "
+            f"|| echo 'the cohort report could not be built: see {cohort_log}'"
+        )
+        shell(STATUS)

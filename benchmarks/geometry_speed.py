@@ -2,8 +2,8 @@
 
     python benchmarks/geometry_speed.py [--repeat N]
 
-Inputs: the TopCoW CT ROI label map (topcow_ct_roi_003, TopCoW challenge, Yang et al. 2023) and the
-VMTK carotid surface with open ends (vmtk/vmtk-test-data), both from tests/data/geometry/. Stages:
+Inputs: the TopCoW CT and MR ROI label maps (topcow_ct_roi_003, topcow_mr_roi_003, TopCoW challenge,
+Yang et al. 2023; the MR map is in three separate systems) and the VMTK carotid surface with open ends (vmtk/vmtk-test-data), both from tests/data/geometry/. Stages:
 read, surface (label map -> surface, checks), endpoints, centerlines (VMTK, loop closure), network
 (branch splitting, labels, sections, taper fit), and the whole run_geometry including writing
 network.json, vessels.csv and the QC render (which runs in its own process).
@@ -32,6 +32,8 @@ def main() -> None:
 
     cases = [
         ("topcow_ct_roi_003 (label map)", DATA / "topcow_ct_roi_003.nii.gz",
+         lambda p: pipeline.from_labelmap(read_labelmap(p))),
+        ("topcow_mr_roi_003 (3 systems)", DATA / "topcow_mr_roi_003.nii.gz",
          lambda p: pipeline.from_labelmap(read_labelmap(p))),
         ("VMTK carotid (open surface)", DATA / "aorta-surface-open-ends.stl",
          lambda p: pipeline.from_surface(read_surface(p), source=str(p))),

@@ -306,6 +306,26 @@ def _outlet(block, raw, network, node_of, *, blood, src):
                                           source=src, block=f"{block}.tree")
 
 
+def _systems(network) -> dict:
+    """node -> the index of its connected system (vessels joined at nodes)."""
+    adj: dict[str, set] = {n: set() for n in network.nodes}
+    for v in network.vessels:
+        adj[v.from_node].add(v.to_node)
+        adj[v.to_node].add(v.from_node)
+    out: dict[str, int] = {}
+    for start in adj:
+        if start in out:
+            continue
+        k = len(set(out.values()))
+        out[start], stack = k, [start]
+        while stack:
+            for m in adj[stack.pop()]:
+                if m not in out:
+                    out[m] = k
+                    stack.append(m)
+    return out
+
+
 def _end_radius(network, node, *, src=None, field=None) -> float:
     """Undeformed radius of the single vessel end at a boundary node [cm]."""
     ends = network.incidence().get(node, [])
@@ -345,8 +365,9 @@ def _auto_tree(node, r_root, R_target, p_out, tree_opts, *, blood, src):
 
 
 def _auto_outlets(network, given, raw, *, blood, src):
-    """Outlets for the boundary nodes that have none: outlet k takes the share r_k^n / sum r^n of the total
-    mean inflow (r_k its vessel's distal radius) and gets the zero-frequency resistance
+    """Outlets for the boundary nodes that have none: outlet k takes the share r_k^n / sum r^n of its system's
+    mean inflow (r_k its vessel's distal radius; the sum over the system's automatic outlets; a network in
+    separate pieces is split per piece) and gets the zero-frequency resistance
     R_k = (p_mean - p_out) / q_k (or R_total / s_k from a total peripheral resistance: the same rule, since
     p_mean - p_out = R_total q_total). windkessel3: R1 = rho c0 / A0 of its vessel end (matched to the vessel, no
     reflection of the incident wave by R1: Alastruey et al. 2007), R2 = R_k - R1, C = tau / R_k.
@@ -369,6 +390,21 @@ def _auto_outlets(network, given, raw, *, blood, src):
         v = network.vessels[vi]
         radii.append(float(v.r0_cm(v.length_cm if e == 1 else 0.0)))
     weights = [r ** d["flow_split_exponent"] for r in radii]
+    # a network in separate systems (a segmentation in pieces): each system's inflow leaves by its own
+    # outlets, so the shares are taken within each system
+    system = _systems(network)
+    q_in = {}
+    for b in given:
+        if isinstance(b, FlowInlet):
+            q_in[system[b.node]] = q_in.get(system[b.node], 0.0) + b.mean_flow()
+    w_sys = {}
+    for (n, _), w in zip(ends, weights):
+        w_sys[system[n]] = w_sys.get(system[n], 0.0) + w
+    for (n, (vi, _)) in ends:
+        if not q_in.get(system[n], 0.0) > 0:
+            raise InputError(f"the outlet at node '{n}' (vessel '{network.vessels[vi].name}') is in a system with no "
+                             "positive mean inflow; give that system a flow inlet or the outlet its own condition",
+                             source=src, field="outlets_auto")
     if (d["mean_pressure_mmHg"] is None) == (d["total_resistance_dyn_s_cm5"] is None):
         raise InputError("give exactly one of mean_pressure_mmHg or total_resistance_dyn_s_cm5", source=src,
                          field="outlets_auto")
@@ -387,8 +423,8 @@ def _auto_outlets(network, given, raw, *, blood, src):
     out = []
     for (n, (vi, e)), r, w in zip(ends, radii, weights):
         v = network.vessels[vi]
-        share = w / sum(weights)
-        q_k = q_total * share
+        q_k = q_in[system[n]] * w / w_sys[system[n]]
+        share = q_k / q_total
         R = dp / q_k
         A0 = math.pi * r**2
         if d["kind"] == "structured_tree":

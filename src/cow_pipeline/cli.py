@@ -1,14 +1,17 @@
 """`cow-pipeline <command>`: argument parsing and error reporting only.
 
 Bad input gives a one-paragraph message naming the file and field, exit status 2, no traceback;
-numerical failures likewise name the vessel, time and value. Outputs are written atomically.
+numerical failures likewise name the vessel, time and value. Outputs are written atomically; SIGTERM
+(a cancelled job) stops a command like Ctrl-C, so its temporary files are removed.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
+import threading
 import warnings
 from pathlib import Path
 
@@ -69,23 +72,48 @@ def _pick_scenario(patient_yaml: Path, rows, scenario):
 
 
 def cmd_simulate(args) -> int:
-    from .io.results import write_results
-    from .solver import simulate
+    from .batch import result_line, run_case, with_cycles
 
     case = load_case_any(Path(args.case), patient=Path(args.patient) if args.patient else None,
                          scenario=args.scenario)
-    if args.cycles is not None:
-        case = case.with_changes(solver=case.solver.replace(max_cycles=args.cycles,
-                                                            min_cycles=min(case.solver.min_cycles, args.cycles)))
-    result = simulate(case, store_fields=not args.no_fields)
-    write_results(Path(args.out), result, case_dict=case.to_dict())
-    state = "converged" if result.converged else "NOT converged"
-    print(f"{case.name}: {state} after {result.cycles} cycles, dt = {result.dt_s:.3g} s, "
-          f"{result.n_cells} cells, {result.wall_time_s:.2f} s; wrote {args.out}")
+    case = with_cycles(case, args.cycles)
+    _, result = run_case(case, Path(args.out), store_fields=not args.no_fields, indent="")
+    print(result_line(case, result, args.out), flush=True)
     if not result.converged:
         print(f"warning: {case.name} did not reach the periodic state within {result.cycles} cycles "
               f"(last changes {result.history[-1] if result.history else 'n/a'}); summary.json says converged: false",
               file=sys.stderr)
+    return 0
+
+
+def cmd_simulate_batch(args) -> int:
+    from .batch import simulate_batch
+
+    simulate_batch([Path(c) for c in args.cases], Path(args.out_root),
+                   manifest=Path(args.manifest) if args.manifest else None, store_fields=not args.no_fields,
+                   cycles=args.cycles)
+    return 0
+
+
+def cmd_check(args) -> int:
+    from .io.atomic import atomic_write_text
+    from .patient_folder import check_patient, provenance_json
+
+    plan = check_patient(Path(args.patient_dir))
+    if args.out:
+        atomic_write_text(Path(args.out), provenance_json(plan))
+    shown = ", ".join(plan.scenarios[:8]) + (f", ... ({len(plan.scenarios)} in all)" if len(plan.scenarios) > 8 else "")
+    print(f"{plan.patient}: checked; network from {plan.network} {plan.network_file.name}; "
+          f"{len(plan.scenarios)} scenario(s): {shown}" + (f"; wrote {args.out}" if args.out else ""))
+    return 0
+
+
+def cmd_status(args) -> int:
+    from .report.cohort import patient_status
+
+    results = Path(args.results)
+    for pid in args.patients:
+        print(patient_status(pid, results / pid))
     return 0
 
 
@@ -118,6 +146,9 @@ def cmd_geometry(args) -> int:
     except ImportError as e:  # the geometry extras are not installed
         raise InputError(f"the geometry stage is not available ({e})", source=args.input) from None
     run_geometry(Path(args.input), Path(args.out), patient_yaml=Path(args.patient) if args.patient else None)
+    names = [v["name"] for v in json.loads((Path(args.out) / "network.json").read_text())["vessels"]]
+    print(f"{args.input}: {len(names)} vessels ({', '.join(names)}); wrote {args.out}/network.json, vessels.csv"
+          + (" and qc.png" if (Path(args.out) / "qc.png").is_file() else ""))
     return 0
 
 
@@ -168,6 +199,22 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--cycles", type=int, help="override the maximum number of cycles")
     s.add_argument("--no-fields", action="store_true", help="do not store full fields in fields.npz")
     s.set_defaults(func=cmd_simulate)
+    b = sub.add_parser("simulate-batch", help="run many cases in one process (one result folder each)")
+    b.add_argument("cases", nargs="+", metavar="CASE", help="case .json files (or openBF .yaml)")
+    b.add_argument("--out-root", required=True,
+                   help="results go to OUT_ROOT/<case file name without .json>/ (as `simulate --out`)")
+    b.add_argument("--manifest", help="write this JSON list of the cases run, last, only if every case succeeded")
+    b.add_argument("--cycles", type=int, help="override the maximum number of cycles")
+    b.add_argument("--no-fields", action="store_true", help="do not store full fields in fields.npz")
+    b.set_defaults(func=cmd_simulate_batch)
+    k = sub.add_parser("check", help="check a patient folder; write its provenance record")
+    k.add_argument("patient_dir", help="the patient's folder (patient.yaml and its files)")
+    k.add_argument("--out", help="provenance.json to write (configuration, input SHA-256, versions, git revision)")
+    k.set_defaults(func=cmd_check)
+    t = sub.add_parser("status", help="one line per patient: cases run, failures, where the report is")
+    t.add_argument("results", help="the results folder (one sub-folder per patient)")
+    t.add_argument("--patients", nargs="+", required=True, help="the patients to list")
+    t.set_defaults(func=cmd_status)
     c = sub.add_parser("cases", help="write one case JSON per scenario of a patient")
     c.add_argument("patient", help="patient.yaml")
     c.add_argument("--network", help="network.json from the geometry stage (default: the patient's table)")
@@ -196,9 +243,15 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _stop(signum, frame):
+    raise KeyboardInterrupt
+
+
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _stop)  # a cancelled job cleans up its temporaries like Ctrl-C
     warnings.simplefilter("default")
     warnings.formatwarning = lambda msg, cat, *a, **k: f"warning: {msg}\n"
     try:
@@ -208,6 +261,7 @@ def main(argv=None) -> int:
         print(f"cow-pipeline {args.command}: {kind}: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
+        print(f"cow-pipeline {args.command}: interrupted; what was being written was removed", file=sys.stderr)
         return 130
 
 

@@ -116,12 +116,21 @@ def test_topcow_inlets_and_ring(topcow):
 
 def test_topcow_radii_physiological(topcow):
     """Issue 3: radii "about 0.5 to 2.5 mm". VMTK's maximum inscribed sphere radius must lie in
-    [0.5, 2.5] mm; the area-equivalent radius (what the network carries) is never smaller and, in an
-    oval ICA, a little larger: "about" is read as 10 % either side, [0.45, 2.75] mm. The fitted end
-    radii r_p, r_d of (2.11) are extrapolated past the junctions; for the thin left P1 of this
-    patient (mean 0.66 mm) r_d is 0.40 mm, so they are held to [0.3, 3.0] mm."""
+    [0.5, 2.5] mm, except for the left P1, which the image itself draws one voxel (0.504 mm) in radius
+    (its local radius from the distance transform, read here): measured away from its junctions, its
+    inscribed sphere, which reads low on a segmented surface (docs/geometry.md), must be within 5 % of
+    the image's thinnest. The area-equivalent radius (what the network carries) is never smaller and,
+    in an oval ICA, a little larger: "about" is read as 10 % either side, [0.45, 2.75] mm. The fitted
+    end radii r_p, r_d of (2.11) are extrapolated past the junctions, so they are held to
+    [0.3, 3.0] mm."""
+    img = sitk.ReadImage(str(TOPCOW))
+    a = sitk.GetArrayFromImage(img)
+    edt = ndimage.distance_transform_edt(a > 0, sampling=img.GetSpacing()[::-1])
+    l_p1 = _local_radii(a, edt, 3, start=1, stop=9)  # the L-PCA from the basilar to the L-PComm
+    assert l_p1.min() == pytest.approx(img.GetSpacing()[0])
+    low = {"L-P1": min(0.5, 0.95 * l_p1.min())}
     for v in topcow.vessels:
-        assert 0.5 <= v["r_inscribed_mean_mm"] <= 2.5, (v["name"], v["r_inscribed_mean_mm"])
+        assert low.get(v["name"], 0.5) <= v["r_inscribed_mean_mm"] <= 2.5, (v["name"], v["r_inscribed_mean_mm"])
         assert 0.45 <= v["r_mean_mm"] <= 2.75, (v["name"], v["r_mean_mm"])
         for k in ("r_proximal_mm", "r_distal_mm"):
             assert 0.3 <= v[k] <= 3.0, (v["name"], k, v[k])
@@ -140,28 +149,167 @@ def test_topcow_run_geometry_writes_contract(tmp_path):
         assert v["taper_k_per_cm"] == pytest.approx(np.log(v["r_proximal_mm"] / v["r_distal_mm"]) / L_cm, abs=1e-4)
     rows = (out / "vessels.csv").read_text().strip().splitlines()
     assert len(rows) == len(net["vessels"]) + 1
+    assert rows[0].split(",")[-2:] == ["tortuosity", "qc_flags"] and "r_median_mm" in rows[0].split(",")
+    assert all(isinstance(v["qc_flags"], str) for v in net["vessels"])
     png = (out / "qc.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
     assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no temporary files left
 
 
-def test_topcow_mr_separate_systems_keep_their_inlets():
-    """The MRA segmentation of the same patient has two components (the image says so: counted here);
-    the stage goes on with a warning and each system has its own inlet."""
+@pytest.fixture(scope="module")
+def topcow_mr():
+    with pytest.warns(UserWarning, match="3 separate systems"):
+        return pipeline.from_labelmap(read_labelmap(TOPCOW_MR))
+
+
+def test_topcow_mr_separate_systems_keep_their_inlets(topcow_mr):
+    """The MRA segmentation of the same patient is in three face-connected parts (counted here from the
+    image): the circle and two pieces of the ICAs (one touches the rest only at a voxel corner). Each
+    is a system with its own inlet, names are unique over all of them, nothing is dropped."""
     a = sitk.GetArrayFromImage(sitk.ReadImage(str(TOPCOW_MR)))
-    _, n_comp = ndimage.label(a > 0, structure=np.ones((3, 3, 3)))
-    assert n_comp == 2
-    with pytest.warns(UserWarning, match="2 separate systems"):
-        res = pipeline.from_labelmap(read_labelmap(TOPCOW_MR))
+    comp, n_comp = ndimage.label(a > 0)
+    assert n_comp == 3
+    pieces = [{TOPCOW_LABELS[int(v)] for v in np.unique(a[comp == c]) if v} for c in (1, 2, 3)]
+    assert sorted(map(sorted, pieces)) == sorted(map(sorted, [{"L-ICA"}, {"R-ICA"}, set(TOPCOW_LABELS.values())
+                                                             - {"A2-3rd"}]))
+    res = topcow_mr
+    assert not any("kept the largest" in w for w in res.warnings)
+    names = [v["name"] for v in res.vessels]
+    assert len(names) == len(set(names)), sorted(names)
     present = {TOPCOW_LABELS[int(v)] for v in np.unique(a) if v}
     assert {v["label"] for v in res.vessels} == present
     kinds = {n["id"]: n["kind"] for n in res.nodes}
     systems = {n.split("n")[0] for n in kinds}
-    assert systems == {"s1", "s2"}
-    for s_ in systems:
-        assert any(k == "inlet" for n, k in kinds.items() if n.startswith(s_ + "n"))
-    inlet_labels = sorted(v["label"] for v in res.vessels if kinds[v["from"]] == "inlet")
-    assert inlet_labels == ["BA", "L-ICA", "L-ICA", "R-ICA"]
+    assert systems == {"s1", "s2", "s3"}
+    inlets = {s_: sorted(v["label"] for v in res.vessels
+                         if kinds[v["from"]] == "inlet" and v["from"].startswith(s_ + "n")) for s_ in systems}
+    assert inlets == {"s1": ["BA", "L-ICA", "R-ICA"], "s2": ["L-ICA"], "s3": ["R-ICA"]}
+    assert {"R-ICA-1", "R-ICA-2", "R-ICA-3", "L-ICA-1", "L-ICA-2", "L-ICA-3"} <= set(names)
+
+
+def _network_topology(res):
+    """Label pairs that meet at a network node, and the cycle rank with the inlets joined to a heart."""
+    at_node: dict[str, set] = {}
+    for v in res.vessels:
+        for n in (v["from"], v["to"]):
+            at_node.setdefault(n, set()).add(v["label"])
+    pairs = {frozenset((x, y)) for labels in at_node.values() for x in labels for y in labels if x != y}
+    g = nx.MultiGraph()
+    for v in res.vessels:
+        g.add_edge(v["from"], v["to"])
+    g.add_edges_from(("heart", n["id"]) for n in res.nodes if n["kind"] == "inlet")
+    return pairs, g.number_of_edges() - g.number_of_nodes() + nx.number_connected_components(g)
+
+
+def test_topcow_ct_and_mr_give_the_same_topology(topcow, topcow_mr):
+    """CT and MR of one patient: the images have the same label contacts (read from both here); the
+    two networks join every one of them, have the same loops (cycle rank 2 with the inlets joined)
+    and the same inlets of the circle."""
+    a_mr = sitk.GetArrayFromImage(sitk.ReadImage(str(TOPCOW_MR)))
+    _, touch_ct = _label_truth()
+    touch_mr = set()
+    for lab in {int(v) for v in np.unique(a_mr) if v}:
+        for o in np.unique(a_mr[ndimage.binary_dilation(a_mr == lab, structure=np.ones((3, 3, 3)))]):
+            if o and o != lab:
+                touch_mr.add(frozenset((TOPCOW_LABELS[lab], TOPCOW_LABELS[int(o)])))
+    assert touch_ct == touch_mr
+    pairs_ct, rank_ct = _network_topology(topcow)
+    pairs_mr, rank_mr = _network_topology(topcow_mr)
+    assert touch_ct <= pairs_ct and touch_mr <= pairs_mr
+    assert pairs_ct & touch_ct == pairs_mr & touch_mr
+    assert rank_ct == rank_mr == 2
+    kinds = {n["id"]: n["kind"] for n in topcow_mr.nodes}
+    circle = sorted(v["label"] for v in topcow_mr.vessels
+                    if v["from"].startswith("s1n") and kinds[v["from"]] == "inlet")
+    kinds_ct = {n["id"]: n["kind"] for n in topcow.nodes}
+    assert circle == sorted(v["label"] for v in topcow.vessels if kinds_ct[v["from"]] == "inlet")
+
+
+CUBE = np.ones((3, 3, 3), bool)
+
+
+def _steps(mask, seeds):
+    """Geodesic distance in voxel steps (26-neighbourhood) inside mask from seeds; -1 unreachable."""
+    d = np.full(mask.shape, -1, int)
+    front = seeds & mask
+    d[front] = 0
+    k = 0
+    while front.any():
+        k += 1
+        front = ndimage.binary_dilation(front, CUBE) & mask & (d < 0)
+        d[front] = k
+    return d
+
+
+def _contact(a, label, other):
+    """Voxels of `label` next to voxels of `other`."""
+    return ndimage.binary_dilation(a == other, CUBE) & (a == label)
+
+
+def _local_radii(a, edt, label, start, stop=None):
+    """The label's radius along its length, from the image: the widest inscribed sphere (distance
+    transform of the mask) among its voxels at each geodesic step from where it touches `start`, up to
+    where it touches `stop` (or its far end)."""
+    m = a == label
+    d = _steps(m, _contact(a, label, start))
+    last = d[_contact(a, label, stop) & (d >= 0)].min() if stop else d.max() + 1
+    return np.array([edt[m & (d == k)].max() for k in range(last) if (m & (d == k)).any()])
+
+
+def test_topcow_radius_qc_of_the_issue(topcow):
+    """Issue 8: R-P1 ran from 0.42 mm at the basilar tip to 1.41 mm (k = -1.74 /cm) and the 3.5 mm AComm
+    had r = 1.82 mm, wider than either A1, without a warning. What the image says (read here: radii
+    along each label from the distance transform of the mask): R-P1's radius lies between 0.5 and 0.9 mm
+    (voxel-quantised); the AComm label spans a single voxel step between the two ACA labels, so none of
+    it lies outside the junctions, and its widest inscribed sphere exceeds the radius of both ACAs
+    along their length. So R-P1 must stay within that range (half a 0.5 mm voxel either side) with a
+    profile flag, and the AComm must be flagged as wider than the vessels it joins."""
+    img = sitk.ReadImage(str(TOPCOW))
+    a = sitk.GetArrayFromImage(img)
+    edt = ndimage.distance_transform_edt(a > 0, sampling=img.GetSpacing()[::-1])
+    by = {v["name"]: v for v in topcow.vessels}
+    p1 = _local_radii(a, edt, 2, start=1, stop=8)  # R-PCA from the basilar to the R-PComm
+    assert 0.45 <= p1.min() and p1.max() <= 0.95
+    v = by["R-P1"]
+    for k in ("r_proximal_mm", "r_distal_mm", "r_median_mm"):
+        assert p1.min() - 0.25 <= v[k] <= p1.max() + 0.25, (k, v[k], p1)
+    assert "profile_2x" in v["qc_flags"].split(";")
+    acomm = _local_radii(a, edt, 10, start=11, stop=12)
+    assert len(acomm) == 1
+    a1, l_aca = _local_radii(a, edt, 11, start=4, stop=10), _local_radii(a, edt, 12, start=10)
+    assert acomm.max() > 1.1 * max(np.median(a1), np.median(l_aca))
+    assert "comm_wider" in by["AComm"]["qc_flags"].split(";")
+    assert any("implausible radius" in w and "R-P1" in w and "AComm" in w for w in topcow.warnings)
+
+
+def test_topcow_implausible_radius_median_option(tmp_path, topcow):
+    """`geometry_options: {implausible_radius: median}`: every flagged vessel gets r_p = r_d = its median
+    radius and k = 0, and says so; unflagged vessels are as without the option. vessels.csv with the
+    QC columns is read back by the vessel-table reader."""
+    from cow_pipeline.io.vessel_table import read_vessel_table
+
+    y = tmp_path / "patient.yaml"
+    y.write_text("patient: p\ngeometry_options: {inlets: [R-ICA, L-ICA, BA], implausible_radius: median}\n")
+    out = tmp_path / "g"
+    with pytest.warns(UserWarning, match="replaced by their median radius"):
+        run_geometry(TOPCOW, out, patient_yaml=y, qc=False)
+    net = json.loads((out / "network.json").read_text())
+    keep = {v["name"]: v for v in topcow.vessels}
+    flagged = [v for v in net["vessels"] if v["qc_flags"]]
+    assert {v["name"] for v in flagged} == {n for n, v in keep.items() if v["qc_flags"]}
+    for v in net["vessels"]:
+        k = keep[v["name"]]
+        if v["qc_flags"]:
+            assert v["qc_flags"] == k["qc_flags"] + ";radius_median"
+            assert v["r_proximal_mm"] == v["r_distal_mm"] == pytest.approx(k["r_median_mm"], abs=1e-6)
+            assert v["taper_k_per_cm"] == 0.0
+        else:
+            assert v["r_proximal_mm"] == pytest.approx(k["r_proximal_mm"], abs=1e-6)
+            assert v["r_distal_mm"] == pytest.approx(k["r_distal_mm"], abs=1e-6)
+    rows = read_vessel_table(out / "vessels.csv")
+    assert [r["name"] for r in rows] == [v["name"] for v in net["vessels"]]
+    by = {r["name"]: r for r in rows}
+    assert by["AComm"]["r_proximal_cm"] == pytest.approx(keep["AComm"]["r_median_mm"] / 10, abs=1e-6)
 
 
 # ------------------------------------------------------------------------------------------ carotid

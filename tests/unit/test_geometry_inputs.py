@@ -358,3 +358,24 @@ def test_patient_yaml_inlet_and_names(tmp_path):
     y.write_text("geometry_options:\n  inlet: R-ICA\n")
     with pytest.raises(InputError, match="unknown key"):
         extract(CAROTID, patient_yaml=y)
+
+
+def test_patient_yaml_implausible_radius_accepts_keep_or_median(tmp_path):
+    y = tmp_path / "patient.yaml"
+    y.write_text("geometry_options:\n  implausible_radius: mean\n")
+    with pytest.raises(InputError) as ei:
+        extract(CAROTID, patient_yaml=y)
+    msg = str(ei.value)
+    assert str(y) in msg and "geometry_options.implausible_radius" in msg and "'mean'" in msg
+    assert "keep" in msg and "median" in msg
+
+
+def test_patient_yaml_names_must_exist(tmp_path):
+    """Renaming a vessel the stage did not make is a mistake in patient.yaml (an old name, a typo)."""
+    y = tmp_path / "patient.yaml"
+    y.write_text("geometry_options:\n  names: {V1: CCA, V7: ICA}\n")
+    with pytest.raises(InputError) as ei:
+        extract(CAROTID, patient_yaml=y)
+    msg = str(ei.value)
+    assert str(y) in msg and "geometry_options.names" in msg and "V7" in msg
+    assert "['V1', 'V2', 'V3']" in msg

@@ -230,9 +230,13 @@ def _topology(res, net, *, loops=0):
     assert sorted(d for _, d in g.degree() if d > 1) == degs
 
 
-def _check(res, net, *, ends_shortened=None, loops=0):
+def _check(res, net, *, ends_shortened=None, loops=0, plausible=True):
+    """plausible: the truth has no vessel the radius QC should flag (every taper under a factor 1.4,
+    no vessel wider than its parent), so every qc_flags must be empty."""
     _topology(res, net, loops=loops)
     m = _match(res, net)
+    if plausible:
+        assert all(v["qc_flags"] == "" for v in res.vessels), [(v["name"], v["qc_flags"]) for v in res.vessels]
     ends_shortened = ends_shortened or {}
     for name, pts, rp, rd in net.vessels:
         v = m[name]
@@ -272,7 +276,7 @@ def test_loop_labelmap():
 def test_tapered_tube_labelmap():
     net = taper_net()
     res = pipeline.from_labelmap(net.labelmap())
-    m = _check(res, net)
+    m = _check(res, net, plausible=False)  # r 2 -> 1: on the QC's factor-2 threshold
     t = net.tubes[0]
     assert m["tube"]["taper_k_per_cm"] == pytest.approx(t.k_per_cm, rel=0.10)
 
@@ -334,7 +338,7 @@ def test_tapered_tube_open_surface():
     net = taper_net()
     ends, short = _open(net)
     res = pipeline.from_surface(net.surface(0.25, open_ends=ends), source="synthetic-taper.stl")
-    m = _check(res, net, ends_shortened=short)
+    m = _check(res, net, ends_shortened=short, plausible=False)  # r 2 -> 1: on the QC's factor-2 threshold
     assert m["tube"]["taper_k_per_cm"] == pytest.approx(net.tubes[0].k_per_cm, rel=0.10)
 
 
@@ -346,3 +350,49 @@ def test_deterministic():
     strip = lambda vs: [{k: x for k, x in v.items() if not k.startswith("_")} for v in vs]  # noqa: E731
     assert strip(a.vessels) == strip(b.vessels)
     assert a.nodes == b.nodes
+
+
+# ------------------------------------------------------------------------------------------ radius QC
+def _topcow_labelmap(net, labels):
+    """The net's label map with TopCoW ids: each voxel takes the label of the nearest vessel
+    (`labels`: vessel name -> TopCoW id)."""
+    lo, n, P = net.grid(net.spacing)
+    inside = net.sdf(P) < 0
+    per = np.stack([Net([v], spacing=net.spacing).sdf(P) for v in net.vessels])
+    ids = np.array([labels[v[0]] for v in net.vessels])
+    lab = np.where(inside, ids[np.argmin(per, axis=0)], 0).astype(np.int32)
+    return LabelMap(labels=lab, spacing=np.full(3, net.spacing), origin=lo, direction=np.eye(3),
+                    source="synthetic-topcow", topcow=True)
+
+
+def test_radius_qc_flags_a_wide_communicating_artery():
+    """An H: two ACAs (r 1.0 mm) joined by a 10 mm AComm of r 1.6 mm, wider than every vessel it joins
+    and than its parent: the AComm, and only the AComm, is flagged."""
+    J1, J2 = (-5.0, 0.0, 0.0), (5.0, 0.0, 0.0)
+    net = Net([("R-A1", [(-5, 0, -20), J1], 1.0, 1.0), ("R-A2", [J1, (-5, 0, 20)], 1.0, 1.0),
+               ("AComm", [J1, J2], 1.6, 1.6),
+               ("L-A1", [(5, 0, -20), J2], 1.0, 1.0), ("L-A2", [J2, (5, 0, 20)], 1.0, 1.0)], spacing=0.2)
+    lm = _topcow_labelmap(net, {"R-A1": 11, "R-A2": 11, "AComm": 10, "L-A1": 12, "L-A2": 12})
+    with pytest.warns(UserWarning, match="implausible radius"):
+        res = pipeline.from_labelmap(lm)
+    assert len(res.vessels) == 5
+    flags = {v["label"] + ("" if v["label"] == "AComm" else f":{v['name']}"): v["qc_flags"] for v in res.vessels}
+    acomm = next(v for v in res.vessels if v["label"] == "AComm")
+    assert acomm["r_median_mm"] == pytest.approx(1.6, rel=0.05)
+    assert set(acomm["qc_flags"].split(";")) == {"comm_wider", "above_parent"}, flags
+    assert all(v["qc_flags"] == "" for v in res.vessels if v is not acomm), flags
+
+
+def test_radius_qc_median_replaces_an_implausible_taper():
+    """A 40 mm tube tapering from 2.4 to 0.8 mm (a factor 3): flagged taper_2x and profile_2x; with
+    `implausible_radius: median` it gets its median radius, r(L/2) = sqrt(2.4 * 0.8) = 1.386 mm (the
+    measured part is symmetric: one radius off each closed end), and no taper."""
+    net = Net([("tube", [(0, 0, 0), (0, 0, 40)], 2.4, 0.8)], spacing=0.2)
+    with pytest.warns(UserWarning, match="replaced by their median radius"):
+        res = pipeline.from_labelmap(net.labelmap(), cfg={"implausible_radius": "median"})
+    (v,) = res.vessels
+    assert v["qc_flags"] == "taper_2x;profile_2x;radius_median"
+    assert v["r_proximal_mm"] == v["r_distal_mm"] == v["r_median_mm"]
+    assert v["r_median_mm"] == pytest.approx(math.sqrt(2.4 * 0.8), rel=0.05)
+    assert v["taper_k_per_cm"] == 0.0
+    assert any("V1 [taper_2x, profile_2x]" in w for w in res.warnings)

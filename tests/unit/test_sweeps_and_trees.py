@@ -145,3 +145,21 @@ def test_outlets_auto_splits_a_total_resistance_and_compliance(tmp_path):
         assert np.allclose(np.array(R) * np.array(r3), R[0] * r3[0], rtol=1e-9)
         if kind == "windkessel3":
             assert sum(b.C_cm5_dyn for b in out) == pytest.approx(C_total, rel=1e-12)
+
+
+def test_outlets_auto_splits_each_separate_system_by_its_own_inflow():
+    """Two separate systems (a segmentation in pieces): each system's outlets carry its own inflow, so every
+    outlet sits at the target mean pressure."""
+    rows = [{"name": "a", "from": "in1", "to": "j1", "length_cm": 2.0, "r_proximal_cm": 0.2, "r_distal_cm": 0.2},
+            {"name": "a1", "from": "j1", "to": "o1", "length_cm": 2.0, "r_proximal_cm": 0.15, "r_distal_cm": 0.15},
+            {"name": "a2", "from": "j1", "to": "o2", "length_cm": 2.0, "r_proximal_cm": 0.1, "r_distal_cm": 0.1},
+            {"name": "b", "from": "in2", "to": "o3", "length_cm": 2.0, "r_proximal_cm": 0.2, "r_distal_cm": 0.2}]
+    net = network_from_rows(rows, wall=Wall(), friction=Friction(), source="test")
+    inlets = [FlowInlet(node="in1", waveform=PeriodicWaveform.fourier(1.0, [4.0], [])),
+              FlowInlet(node="in2", waveform=PeriodicWaveform.fourier(1.0, [1.0], []))]
+    ctx = BoundaryContext(rho_g_cm3=1.06, mu_g_cm_s=0.0488, period_s=1.0)
+    out = {b.node: b for b in _auto_outlets(net, inlets, {"mean_pressure_mmHg": 80.0}, blood=Blood(), src="test")}
+    dp = 80.0 * 1333.22
+    q = {n: dp / b.mean_relation(ctx)[0] for n, b in out.items()}
+    assert q["o1"] + q["o2"] == pytest.approx(4.0, rel=1e-12) and q["o3"] == pytest.approx(1.0, rel=1e-12)
+    assert q["o1"] / q["o2"] == pytest.approx((0.15 / 0.1) ** 3, rel=1e-12)

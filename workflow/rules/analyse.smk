@@ -4,21 +4,22 @@
 
 rule analyse:
     input:
-        summaries=lambda wc: sim_files(wc.patient, "summary.json"),
-        fields=lambda wc: sim_files(wc.patient, "fields.npz"),
-        waveforms=lambda wc: sim_files(wc.patient, "waveforms.csv"),
+        lambda wc: batch_manifests(wc.patient),
     output:
         directory(os.path.join(RESULTS, "{patient}", "analysis")),
     conda:
         "../envs/cow_pipeline.yaml"
     log:
         os.path.join(RESULTS, "{patient}", "logs", "analyse.log"),
+    benchmark:
+        os.path.join(RESULTS, "{patient}", "benchmarks", "analyse.tsv")
     threads: 1
     resources:
         mem_mb=4000,
-        runtime=10,
+        runtime=lambda wc: 10 + len(scenarios_of(wc.patient)) // 10,
     params:
         cow=COW,
-        sims=lambda wc, input: " ".join(os.path.dirname(s) for s in input.summaries),
+        later=lambda wc: later_outputs(wc.patient, "analyse"),
+        sims=lambda wc: " ".join(sim_dirs(wc.patient)),
     shell:
-        "{params.cow} analyse {params.sims} --out {output} > {log} 2>&1"
+        "rm -rf {params.later} && {params.cow} analyse {params.sims} --out {output} > {log} 2>&1"

@@ -1,72 +1,109 @@
-# Shared helpers: which patients and scenarios exist (read once, when the workflow loads).
+# Shared helpers: which patients and scenarios exist (planned once, when the workflow loads).
+# Every sub-folder of patients_dir is a patient. Its patient.yaml is read by cow_pipeline.patient_folder
+# (the same code as the `check` rule); a folder that cannot be planned (no patient.yaml, bad YAML or keys,
+# a named file that does not exist) gets only its `check` job, which fails with the reason in
+# results/<patient>/logs/check.log, so the other patients still run (`--keep-going`).
 import os
+import shlex
 import sys
 
-import yaml
+from cow_pipeline.errors import CowError
+from cow_pipeline.patient_folder import input_files, plan_patient
 
 # The CLI of the environment snakemake runs in (the project's .venv under `make demo`).
 COW = f'"{sys.executable}" -m cow_pipeline'
 
 PATIENTS_DIR = os.path.normpath(config["patients_dir"])
 RESULTS = os.path.normpath(config["results_dir"])
+CASES_PER_JOB = int(config.get("cases_per_job", 10))
+FIELDS_ARG = "" if config.get("store_fields", True) else "--no-fields"
 
 
 # results/cohort/ belongs to the cohort rule: a patient is never called "cohort"
 wildcard_constraints:
     patient="(?!cohort/)[^/]+",
-    scenario="[^/]+",
+    batch=r"\d+",
 
 
 def _patient_ids():
     wanted = config.get("patients") or []
-    found = sorted(
-        d
-        for d in os.listdir(PATIENTS_DIR)
-        if os.path.isfile(os.path.join(PATIENTS_DIR, d, "patient.yaml"))
-    )
+    found = sorted(d for d in os.listdir(PATIENTS_DIR)
+                   if os.path.isdir(os.path.join(PATIENTS_DIR, d)) and not d.startswith(".") and d != "cohort")
     missing = [p for p in wanted if p not in found]
     if missing:
-        raise ValueError(f"config patients: no patient.yaml for {missing} in {PATIENTS_DIR}")
+        raise ValueError(f"config patients: no folder {missing} in {PATIENTS_DIR}; folders there: {found}")
     return wanted or found
 
 
-def _load_patient(pid):
-    with open(os.path.join(PATIENTS_DIR, pid, "patient.yaml")) as fh:
-        d = yaml.safe_load(fh)
-    validate(d, "../schemas/patient.schema.yaml")
-    return d
+def _plan(pid):
+    try:
+        return plan_patient(os.path.join(PATIENTS_DIR, pid))
+    except CowError:
+        return None  # the check job reports why
 
 
-PATIENTS = {pid: _load_patient(pid) for pid in _patient_ids()}
+PATIENTS = _patient_ids()
+PLANS = {pid: plan for pid in PATIENTS if (plan := _plan(pid)) is not None}
+BROKEN = [pid for pid in PATIENTS if pid not in PLANS]
 
 
 def scenarios_of(pid):
-    names = [s["name"] for s in (PATIENTS[pid].get("scenarios") or [{"name": "baseline"}])]
+    """The patient's scenarios that run: its hand-written ones, then its sweeps', filtered by config scenarios."""
     wanted = config.get("scenarios") or []
-    return [s for s in names if not wanted or s in wanted]
+    return [s for s in PLANS[pid].scenarios if not wanted or s in wanted]
 
 
-def geometry_source(pid):
-    """The network a patient's cases are built from: its vessel table, or the geometry stage's output."""
-    d = PATIENTS[pid]
-    if d.get("vessel_table"):
-        return os.path.join(PATIENTS_DIR, pid, d["vessel_table"])
-    return os.path.join(RESULTS, pid, "geometry", "network.json")
+# Planned patients with at least one scenario selected; the others are left out of this run.
+RUN = [pid for pid in PLANS if scenarios_of(pid)]
+
+
+def batches_of(pid):
+    """The patient's scenarios in simulation jobs of at most cases_per_job cases each."""
+    names = scenarios_of(pid)
+    return [names[i:i + CASES_PER_JOB] for i in range(0, len(names), CASES_PER_JOB)]
+
+
+def batch_scenarios(pid, batch):
+    return batches_of(pid)[int(batch) - 1]
+
+
+def batch_manifests(pid):
+    """sim/batch_<k>.json of every simulation job of the patient: written last, when all its cases ran."""
+    return [os.path.join(RESULTS, pid, "sim", f"batch_{k}.json") for k in range(1, len(batches_of(pid)) + 1)]
+
+
+def sim_dirs(pid):
+    return [os.path.join(RESULTS, pid, "sim", sc) for sc in scenarios_of(pid)]
+
+
+def checked(pid):
+    """The check rule's output: the patient passed its check (and this is its provenance record)."""
+    return os.path.join(RESULTS, pid, "provenance.json")
+
+
+def patient_dir(pid):
+    return os.path.join(PATIENTS_DIR, pid)
 
 
 def patient_files(pid):
-    """Every input file in a patient's folder (patient.yaml, tables, waveforms): an edit reruns its cases."""
-    folder = os.path.join(PATIENTS_DIR, pid)
-    return sorted(
-        os.path.join(folder, f)
-        for f in os.listdir(folder)
-        if os.path.isfile(os.path.join(folder, f)) and not f.startswith(".") and f != "README.md"
-    )
+    """Every input file in a patient's folder (patient.yaml, tables, waveforms): an edit reruns its jobs."""
+    return [str(p) for p in input_files(patient_dir(pid))]
 
 
-def sim_files(pid, name):
-    """`name` (summary.json, fields.npz, waveforms.csv) of every scenario of a patient that runs."""
-    return [os.path.join(RESULTS, pid, "sim", sc, name) for sc in scenarios_of(pid)]
+def geometry_patients():
+    """Patients whose network comes from the geometry stage (a segmentation and no vessel table)."""
+    return [pid for pid in RUN if PLANS[pid].network == "segmentation"]
+
+
+def geometry_input(pid):
+    return str(PLANS[pid].network_file)
+
+
+def geometry_source(pid):
+    """The network a patient's cases are built from: its vessel table or network.json, or the geometry stage's."""
+    if PLANS[pid].network == "segmentation":
+        return os.path.join(RESULTS, pid, "geometry", "network.json")
+    return str(PLANS[pid].network_file)
 
 
 def qc_image(pid):
@@ -74,49 +111,35 @@ def qc_image(pid):
     return [os.path.join(RESULTS, pid, "geometry", "qc.png")] if pid in geometry_patients() else []
 
 
+# What each stage's job removes when it starts: the same patient's outputs of the later stages. Snakemake
+# does not redo a missing intermediate file while the files after it look up to date, so a run killed
+# mid-way must not leave those behind (they were built from what is being redone).
+LATER = {
+    "check": ("geometry", "cases", "sim", "analysis", "report.html", "figures"),
+    "geometry": ("cases", "sim", "analysis", "report.html", "figures"),
+    "cases": ("sim", "analysis", "report.html", "figures"),
+    "simulate": ("analysis", "report.html", "figures"),
+    "analyse": ("report.html", "figures"),
+}
+
+
+def later_outputs(pid, stage):
+    return " ".join(shlex.quote(os.path.join(RESULTS, pid, name)) for name in LATER[stage])
+
+
+def patient_targets():
+    """Each patient's last file: its report, or for a patient that cannot be planned its (failing) check."""
+    return [os.path.join(RESULTS, pid, "report.html") for pid in RUN] + [checked(pid) for pid in BROKEN]
+
+
 def all_targets():
     """Every patient's report and the cohort report (which pull in everything before them)."""
-    out = [os.path.join(RESULTS, pid, "report.html") for pid in PATIENTS]
-    return out + [os.path.join(RESULTS, "cohort", "report.html")]
-
-
-# ---- geometry stage inputs ----
-GEOMETRY_SUFFIXES = (".nii", ".nii.gz", ".nrrd", ".nhdr", ".mha", ".mhd", ".stl", ".vtp", ".vtk", ".ply",
-                     ".obj", ".mrk.json")
-
-
-def _geometry_files(pid):
-    folder = os.path.join(PATIENTS_DIR, pid)
-    return sorted(f for f in os.listdir(folder)
-                  if os.path.isfile(os.path.join(folder, f)) and f.lower().endswith(GEOMETRY_SUFFIXES))
-
-
-def geometry_input(pid):
-    d = PATIENTS.get(pid) or {}
-    if isinstance(d.get("geometry"), str):
-        return os.path.join(PATIENTS_DIR, pid, d["geometry"])
-    found = _geometry_files(pid)
-    if len(found) != 1:
-        raise ValueError(f"{os.path.join(PATIENTS_DIR, pid)}: expected one segmentation file "
-                         f"({', '.join(GEOMETRY_SUFFIXES)}), found {found or 'none'}; name it in patient.yaml "
-                         "as `geometry: FILE`")
-    return os.path.join(PATIENTS_DIR, pid, found[0])
-
-
-def geometry_patients():
-    """Patients whose network comes from the geometry stage (a segmentation and no vessel table)."""
-    wanted = config.get("patients") or []
-    out = []
-    for pid in sorted(os.listdir(PATIENTS_DIR)):
-        if not os.path.isdir(os.path.join(PATIENTS_DIR, pid)) or (wanted and pid not in wanted):
-            continue
-        d = PATIENTS.get(pid) or {}
-        if d.get("vessel_table"):
-            continue
-        if isinstance(d.get("geometry"), str) or _geometry_files(pid):
-            out.append(pid)
-    return out
+    return patient_targets() + [os.path.join(RESULTS, "cohort", "report.html")]
 
 
 def geometry_targets():
     return [os.path.join(RESULTS, pid, "geometry", "network.json") for pid in geometry_patients()]
+
+
+def cohort_patients():
+    return RUN + BROKEN

@@ -17,4 +17,13 @@ properties:
     type: array
     items: {type: string}
     description: scenario names to run (empty = all of each patient)
+  cases_per_job:
+    type: integer
+    minimum: 1
+    default: 10
+    description: cases simulated in one process (one `simulate` job); 1 = one job per case
+  store_fields:
+    type: boolean
+    default: true
+    description: keep the full fields in sim/<scenario>/fields.npz (false - the probe series only, which is all analysis and reports read)
 required: [patients_dir, results_dir]

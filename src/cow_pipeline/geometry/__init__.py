@@ -11,8 +11,24 @@ import warnings
 from pathlib import Path
 
 from ..errors import InputError
+from ..params import Param, parse_block
 
 __all__ = ["run_geometry", "extract"]
+
+#: patient.yaml `geometry_options` (docs/geometry.md); written under `geometry:` itself, `input` names the file
+GEOMETRY_OPTIONS_SPEC = (
+    Param(name="input", unit="-", default=None, kind=str,
+          doc="the segmentation file, when the options are written under `geometry:` instead of beside it"),
+    Param(name="inlets", unit="-", default=None, kind=list,
+          doc="inlet ends: TopCoW label names (R-ICA, L-ICA, BA, ...) or [x, y, z] points in LPS mm (each point "
+              "belongs to the separate system with the nearest end); default: the ICA and basilar ends, else the "
+              "widest end of each system"),
+    Param(name="names", unit="-", default=None, kind=dict,
+          doc="renaming, generated name -> name (e.g. {V1: CCA}); every generated name must exist"),
+    Param(name="implausible_radius", unit="-", default="keep", kind=str, choices=("keep", "median"),
+          doc="vessels with a radius QC flag (geometry/radius_qc.py): keep = the measured radii, median = r_p = "
+              "r_d = their median radius outside the junction regions, k = 0"),
+)
 
 # vtk 9.6's numpy_support sets ndarray.shape, which numpy >= 2.5 deprecates; harmless, and not ours to fix
 warnings.filterwarnings("ignore", message="Setting the shape on a NumPy array", category=DeprecationWarning)
@@ -43,22 +59,17 @@ def _read_patient(patient_yaml) -> dict:
         raise InputError(f"not valid YAML: {exc}", source=str(p)) from None
     if not isinstance(d, dict):
         raise InputError("expected a mapping at the top level", source=str(p))
-    # patient.yaml: `geometry: <input file>` and `geometry_options: {inlets, names}` (cases.py's keys)
+    # patient.yaml: `geometry: <input file>` and `geometry_options: {...}` (GEOMETRY_OPTIONS_SPEC)
     g = d.get("geometry_options") or {}
     fld = "geometry_options"
     if isinstance(d.get("geometry"), dict):  # options written under `geometry:` itself
         g, fld = d["geometry"], "geometry"
-    if not isinstance(g, dict):
-        raise InputError("expected a mapping", source=str(p), field=fld)
-    unknown = set(g) - {"inlets", "names", "input"}
-    if unknown:
-        raise InputError(f"unknown key(s) {sorted(unknown)}; accepted: inlets, names", source=str(p), field=fld)
-    if "inlets" in g and not isinstance(g["inlets"], list):
-        raise InputError("expected a list of TopCoW label names or [x, y, z] points (LPS mm)", source=str(p),
-                         field=f"{fld}.inlets")
-    if "names" in g and not isinstance(g["names"], dict):
-        raise InputError("expected a mapping generated-name -> name", source=str(p), field=f"{fld}.names")
-    return {"inlets": g.get("inlets"), "names": g.get("names"), "patient": d.get("id") or d.get("patient")}
+    opts = parse_block(fld, GEOMETRY_OPTIONS_SPEC, g, source=str(p))
+    names = opts["names"]
+    if names is not None and not all(isinstance(k, str) and isinstance(v, str) for k, v in names.items()):
+        raise InputError("expected a mapping generated-name -> name (text)", source=str(p), field=f"{fld}.names")
+    return {"inlets": opts["inlets"], "names": opts["names"], "implausible_radius": opts["implausible_radius"],
+            "patient": d.get("id") or d.get("patient"), "yaml": str(p)}
 
 
 def _is_table(path: Path) -> str | None:

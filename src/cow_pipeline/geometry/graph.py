@@ -69,6 +69,12 @@ class CenterlineGraph:
     def degree(self, n) -> int:
         return sum((e.a == n) + (e.b == n) for e in self.edges.values())
 
+    def node_radius(self, n) -> float:
+        """The junction's inscribed sphere: the largest inscribed-sphere radius of the vessels at node n."""
+        rs = [float(e.r[0]) for e in self.edges.values() if e.a == n]
+        rs += [float(e.r[-1]) for e in self.edges.values() if e.b == n]
+        return max(rs, default=0.0)
+
     def _stack(self):
         P, R, E, K = [], [], [], []
         for eid, e in self.edges.items():

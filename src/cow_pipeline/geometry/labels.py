@@ -2,9 +2,12 @@
 
 Names for the circle of Willis: R-ICA, R-MCA, R-A1 and R-A2 (the ACA label before and after the
 AComm junction), AComm, R-PComm, R-P1 and R-P2 (the PCA before and after the PComm junction), BA,
-and the same with L-. A label that still spans several vessels is numbered from its inlet side
-(R-ICA-1, R-ICA-2). Without TopCoW labels vessels are named V1, V2, ... in order of distance from
-the inlet, which is stable run to run.
+and the same with L-; A2-3rd for label 15. A segment that has no comm junction keeps its label's
+name (R-PCA without a PComm, R-ACA without an AComm); one that reaches its comm junction but not its
+parent is distal (an absent A1: R-A2; a fetal PCA without P1: R-P2). A name that still spans
+several vessels is numbered from the inlet side, over all separate systems of the label map (the
+largest system first), so names stay unique: R-ICA-1, R-ICA-2, ... Without TopCoW labels vessels
+are named V1, V2, ... in order of distance from the inlet, which is stable run to run.
 """
 
 from __future__ import annotations
@@ -52,10 +55,11 @@ def split_by_labels(graph, lm, ds: float, *, overflow: float = 3.0, protect=(8, 
     """Split graph edges where the TopCoW label changes; returns edge id -> label.
 
     Segmentations rarely put a label boundary exactly at the branch point: the ICA label often runs a
-    few millimetres into the MCA and ACA. A label run at an edge end that touches a junction (three
-    or more vessels) and is shorter than `overflow` local radii is given to its neighbour (never a
-    communicating artery's run, `protect`: a short AComm is still the AComm); the
-    remaining changes (e.g. PComm -> P2 of a fetal PCA, where there is no junction) become nodes.
+    few millimetres into the MCA and ACA, the PCA label into the PComm. A label run at an edge end that
+    touches a junction (three or more vessels) and reaches less than `overflow` local radii beyond the
+    junction's inscribed sphere (graph.node_radius) is given to its neighbour (never a communicating
+    artery's run, `protect`: a short AComm is still the AComm); the remaining changes (e.g. PComm ->
+    P2 of a fetal PCA, where there is no junction) become nodes.
     """
     labels: dict[int, int] = {}
     todo = sorted(graph.edges)
@@ -73,7 +77,7 @@ def split_by_labels(graph, lm, ds: float, *, overflow: float = 3.0, protect=(8, 
                 a, b, v = runs[end_i]
                 seg_len = float(np.linalg.norm(np.diff(e.xyz[a:b + 1], axis=0), axis=1).sum())
                 if (graph.degree(node) >= 3 and v not in protect
-                        and seg_len < overflow * float(np.median(e.r[a:b]))):
+                        and seg_len < graph.node_radius(node) + overflow * float(np.median(e.r[a:b]))):
                     nb = runs[1] if end_i == 0 else runs[-2]
                     lab[a:b] = nb[2]
                     changed = True
@@ -145,7 +149,7 @@ def topcow_names(vessels: list[dict]) -> None:
 
 
 def _number(vs: list[dict], base: str) -> None:
-    vs.sort(key=lambda v: (v["dist"], v["from"], v["to"]))
+    vs.sort(key=lambda v: (v.get("system", 0), v["dist"], v["from"], v["to"]))
     if len(vs) == 1:
         vs[0]["name"] = base
     else:

@@ -20,6 +20,7 @@ from scipy.spatial import cKDTree
 
 from ..errors import InputError
 from . import labels as lab
+from . import radius_qc
 from .centerlines import Path, VmtkCenterlines, check_paths
 from .graph import CenterlineGraph, build_graph
 from .measure import measure
@@ -48,6 +49,13 @@ def _warn(res_warnings, msg):
 
 
 # ---------------------------------------------------------------------------- inlets
+def _entry_end(endpoints, cand):
+    """Of several ends with an inlet label (both ends of an ICA piece, an ICA branch stub), the most
+    inferior one: the ICAs and the basilar artery bring blood up into the circle of Willis (LPS: z is
+    superior)."""
+    return min(cand, key=lambda i: (float(endpoints[i].xyz[2]), -endpoints[i].radius_mm, i))
+
+
 def _choose_inlets(endpoints, cfg_inlets, lm_topcow: bool, component: int, source: str):
     """Indices of inlet endpoints in this component."""
     from ..io.labelmap import TOPCOW_INLETS, TOPCOW_LABELS
@@ -62,15 +70,15 @@ def _choose_inlets(endpoints, cfg_inlets, lm_topcow: bool, component: int, sourc
             if isinstance(want, str):
                 if want not in name_to_id:
                     raise InputError(f"unknown inlet label '{want}'; accepted: {sorted(name_to_id)} or [x, y, z] "
-                                     "points in LPS mm", source=source, field="geometry.inlets")
+                                     "points in LPS mm", source=source, field="geometry_options.inlets")
                 cand = [i for i in idx if endpoints[i].label == name_to_id[want]]
                 if cand:
-                    out.append(max(cand, key=lambda i: endpoints[i].radius_mm))
+                    out.append(_entry_end(endpoints, cand))
             else:
                 p = np.asarray(want, float)
                 if p.shape != (3,):
                     raise InputError(f"inlet {want!r} is not a label name or an [x, y, z] point", source=source,
-                                     field="geometry.inlets")
+                                     field="geometry_options.inlets")
                 out.append(min(idx, key=lambda i: np.linalg.norm(endpoints[i].xyz - p)))
         out = list(dict.fromkeys(out))
         if out:
@@ -80,7 +88,7 @@ def _choose_inlets(endpoints, cfg_inlets, lm_topcow: bool, component: int, sourc
         for lid in TOPCOW_INLETS:
             cand = [i for i in idx if endpoints[i].label == lid]
             if cand:
-                out.append(max(cand, key=lambda i: endpoints[i].radius_mm))
+                out.append(_entry_end(endpoints, cand))
         if out:
             return out
     return [max(idx, key=lambda i: (endpoints[i].radius_mm, -i))]
@@ -209,9 +217,33 @@ def _label_boundaries(graph, labels_by_edge, lm) -> set:
     return keep
 
 
+def _junction_trims(graph: CenterlineGraph, closed_ends: bool) -> dict[tuple[int, int], float]:
+    """(edge id, node) -> length left out of the radius measurement at that end: the junction region
+    (measure.junction_exit) at a node shared with other vessels, one median radius at a closed end,
+    nothing at an open (cut) end."""
+    from .measure import junction_exit
+
+    at_node: dict[int, list[tuple[int, np.ndarray, np.ndarray]]] = {}
+    for eid, e in graph.edges.items():
+        at_node.setdefault(e.a, []).append((eid, e.xyz, e.r))
+        at_node.setdefault(e.b, []).append((eid, e.xyz[::-1], e.r[::-1]))
+    trims = {}
+    for n, inc in at_node.items():
+        # the junction's inscribed sphere: the largest of the vessels' spheres at the node
+        r_node = max(float(r[0]) for _, _, r in inc)
+        for eid, xyz, r in inc:
+            if len(inc) == 1:
+                trims[(eid, n)] = float(np.median(r)) if closed_ends else 0.0
+                continue
+            others = [(x, rr) for j, x, rr in inc if j != eid]
+            trims[(eid, n)] = junction_exit(xyz, r, graph.nodes[n], r_node, others)
+    return trims
+
+
 def graph_to_network(graph: CenterlineGraph, inlet_xyz: list[np.ndarray], *, lm=None, ds: float,
-                     source: str, src_tag: str, res: Result, names_map=None, closed_ends: bool = True,
-                     surface=None):
+                     source: str, src_tag: str, res: Result, closed_ends: bool = True, surface=None):
+    """Tidy the graph, find inlets, orient and measure every vessel. Vessels come back unnamed
+    (`name_vessels` names them, over all systems of a label map at once)."""
     import networkx as nx
 
     from ..io.labelmap import TOPCOW_COMMUNICATING
@@ -230,6 +262,10 @@ def graph_to_network(graph: CenterlineGraph, inlet_xyz: list[np.ndarray], *, lm=
         graph.merge_close_junctions(protect=protect)
         graph.remove_pass_through()
         labels_by_edge = lab.split_by_labels(graph, lm, ds)
+        # a split whose two sides ended with one label (a protected comm run that its own re-labelling
+        # gave back to the neighbour) is no label change: join it again
+        graph.remove_pass_through(keep=frozenset(_label_boundaries(graph, labels_by_edge, lm)))
+        labels_by_edge = graph.inherit(labels_by_edge)
     else:
         graph.merge_close_junctions()
         graph.remove_pass_through()
@@ -271,24 +307,13 @@ def graph_to_network(graph: CenterlineGraph, inlet_xyz: list[np.ndarray], *, lm=
         from .sections import SectionSampler
 
         sampler = SectionSampler(surface)
-    node_r: dict[int, float] = {}
-    for e in graph.edges.values():
-        rm = float(np.median(e.r))
-        for n in (e.a, e.b):
-            node_r[n] = max(node_r.get(n, 0.0), rm)
-
-    def trim(n, rm):
-        if graph.degree(n) > 1:
-            return max(rm, 1.5 * node_r[n])
-        return rm if closed_ends else 0.0
-
+    trims = _junction_trims(graph, closed_ends)
     for eid, e in graph.edges.items():
         xyz, r = e.xyz, e.r
         a, b = e.a, e.b
         if dist.get(b, 0) < dist.get(a, 0):
             xyz, r, a, b = xyz[::-1], r[::-1], b, a
-        rm = float(np.median(r))
-        trim_a, trim_b = trim(a, rm), trim(b, rm)
+        trim_a, trim_b = trims[(eid, a)], trims[(eid, b)]
         r_insc = r
         if sampler is not None:
             from .sections import section_radii
@@ -299,26 +324,11 @@ def graph_to_network(graph: CenterlineGraph, inlet_xyz: list[np.ndarray], *, lm=
         label = lab.label_name(labels_by_edge.get(eid, 0)) if labels_by_edge else ""
         vessels.append(dict(name="", label=label, **{"from": nid[a], "to": nid[b]},
                             length_mm=m.length_mm, r_proximal_mm=m.r_proximal_mm, r_distal_mm=m.r_distal_mm,
-                            taper_k_per_cm=m.taper_k_per_cm, r_mean_mm=m.r_mean_mm,
+                            taper_k_per_cm=m.taper_k_per_cm, r_mean_mm=m.r_mean_mm, r_median_mm=m.r_median_mm,
                             r_inscribed_mean_mm=m_insc.r_mean_mm, tortuosity=m.tortuosity,
-                            source=src_tag, dist=dist.get(a, 0.0), _xyz=xyz, _r=r, _r_insc=r_insc))
-    if labels_by_edge:
-        lab.topcow_names(vessels)
-    else:
-        vessels.sort(key=lambda v: (v["dist"], v["from"], v["to"]))
-        for i, v in enumerate(vessels, 1):
-            v["name"] = f"V{i}"
-    if names_map:
-        for v in vessels:
-            if v["name"] in names_map:
-                v["name"] = str(names_map[v["name"]])
-        seen = set()
-        for v in vessels:
-            if v["name"] in seen:
-                raise InputError(f"renaming gives two vessels called '{v['name']}'", source=source,
-                                 field="geometry.names")
-            seen.add(v["name"])
-    vessels.sort(key=lambda v: (v["dist"], v["name"]))
+                            source=src_tag, dist=dist.get(a, 0.0), _xyz=xyz, _r=r, _r_insc=r_insc,
+                            _trim_mm=(trim_a, trim_b), _measured_mm=m.measured_mm,
+                            _profile_ratio=m.profile_ratio))
     nodes = []
     inlet_set = set(inlets)
     for n in order:
@@ -328,8 +338,42 @@ def graph_to_network(graph: CenterlineGraph, inlet_xyz: list[np.ndarray], *, lm=
     return nodes, vessels
 
 
+def name_vessels(vessels: list[dict], *, topcow: bool, names_map=None, source: str) -> None:
+    """Unique names over every system: TopCoW anatomical names (labels.topcow_names), else V1, V2, ...
+    by distance from the inlet (s1V1, s2V1, ... when there are several systems); then the
+    patient.yaml renaming `geometry_options.names`. Sorts the list: system, distance, name."""
+    if topcow:
+        lab.topcow_names(vessels)
+    else:
+        systems = {v.get("system", 0) for v in vessels}
+        for s_ in sorted(systems):
+            vs = sorted((v for v in vessels if v.get("system", 0) == s_), key=lambda v: (v["dist"], v["from"], v["to"]))
+            pre = f"s{s_ + 1}" if len(systems) > 1 else ""
+            for i, v in enumerate(vs, 1):
+                v["name"] = f"{pre}V{i}"
+    if names_map:
+        known = {v["name"] for v in vessels}
+        unknown = sorted(set(names_map) - known)
+        if unknown:
+            raise InputError(f"no generated vessel called {unknown}; the generated names are {sorted(known)}",
+                             source=source, field="geometry_options.names")
+        for v in vessels:
+            if v["name"] in names_map:
+                v["name"] = str(names_map[v["name"]])
+        seen = set()
+        for v in vessels:
+            if v["name"] in seen:
+                raise InputError(f"renaming gives two vessels called '{v['name']}'", source=source,
+                                 field="geometry_options.names")
+            seen.add(v["name"])
+    vessels.sort(key=lambda v: (v.get("system", 0), v["dist"], v["name"]))
+
+
 # ---------------------------------------------------------------------------- entry points
 def from_labelmap(lm, *, cfg=None, ds: float | None = None) -> Result:
+    """Label map -> network. Each face-connected part of the mask is a separate system with its own
+    surface, inlet and network; the TopCoW names are given over all systems at once, so they are
+    unique (a label in two pieces: R-ICA-1, R-ICA-2, ...)."""
     from ..io.labelmap import LabelMap
     from .endpoints import find_endpoints
     from .surface import check_surface, labelmap_to_surface
@@ -338,60 +382,133 @@ def from_labelmap(lm, *, cfg=None, ds: float | None = None) -> Result:
     res = Result(nodes=[], vessels=[])
     t0 = time.perf_counter()
     mask = lm.labels > 0
-    comp, ncomp = ndimage.label(mask, structure=np.ones((3, 3, 3)))
+    # face connectivity, as the surface: voxels that touch only at an edge or a corner give separate
+    # surface pieces (marching cubes does not join them), and no lumen passes through a corner
+    comp, ncomp = ndimage.label(mask)
     sizes = np.bincount(comp.ravel())[1:]
     keep = [i + 1 for i, s in enumerate(sizes) if s >= max(30, 0.02 * sizes.max())]
     dropped = [int(s) for i, s in enumerate(sizes) if i + 1 not in keep]
+    keep.sort(key=lambda c: (-sizes[c - 1], c))  # s1 is the largest system
     if dropped:
         _warn(res.warnings, f"{lm.source}: removed {len(dropped)} small island(s) of {sorted(dropped)} voxels")
     if len(keep) > 1:
-        _warn(res.warnings, f"{lm.source}: the vessels form {len(keep)} separate systems (e.g. a missing PComm); "
-                            "each gets its own inlet")
+        _warn(res.warnings, f"{lm.source}: the vessels form {len(keep)} separate systems (voxels "
+                            f"{[int(sizes[c - 1]) for c in keep]}; e.g. a missing PComm, or a label with a gap); "
+                            "each gets its own inlet and network")
     vox = float(np.min(lm.spacing))
-    all_nodes, all_vessels = [], []
-    surfaces = []
+    step = ds or max(0.05, min(0.2, 0.25 * vox))
     res.timings.update({"surface": 0.0, "endpoints": 0.0, "centerlines": 0.0, "network": 0.0})
-    for ci, c in enumerate(keep):
+    systems = []
+    for c in keep:
         sub = LabelMap(labels=np.where(comp == c, lm.labels, 0), spacing=lm.spacing, origin=lm.origin,
                        direction=lm.direction, source=lm.source, topcow=lm.topcow)
         t = time.perf_counter()
-        surf = labelmap_to_surface(sub)
-        surf, info = check_surface(surf, source=lm.source)
+        surf, info = check_surface(labelmap_to_surface(sub), source=lm.source)
         res.timings["surface"] += time.perf_counter() - t
         t = time.perf_counter()
         eps = find_endpoints(surf, sub.labels > 0, sub.affine, labels=sub.labels)
         res.timings["endpoints"] += time.perf_counter() - t
         if len(eps) < 2:
-            raise InputError(f"found {len(eps)} vessel end(s) in a system of the label map; a network needs at "
-                             "least an inlet and an outlet", source=lm.source)
-        inlet_idx = _choose_inlets(eps, cfg.get("inlets"), lm.topcow, 0, lm.source)
-        step = ds or max(0.05, min(0.2, 0.25 * vox))
+            raise InputError(f"found {len(eps)} vessel end(s) in a system of {int(sizes[c - 1])} voxels of the "
+                             "label map; a network needs at least an inlet and an outlet", source=lm.source)
+        systems.append((sub, surf, info, eps))
+    wanted = _inlets_per_system(cfg.get("inlets"), [eps for _, _, _, eps in systems], lm.source)
+    all_nodes, all_vessels, surfaces = [], [], []
+    boundary_ends: list[tuple[str, np.ndarray, str]] = []  # (label, xyz, inlet|outlet) of the systems so far
+    for si, (sub, surf, info, eps) in enumerate(systems):
+        inlet_idx = None
+        if lm.topcow and not any(not isinstance(w, str) for w in (wanted[si] or [])):
+            inlet_idx = _continuation_inlets(eps, boundary_ends, wanted[si], lm.source)
+        if inlet_idx is None:
+            inlet_idx = _choose_inlets(eps, wanted[si], lm.topcow, 0, lm.source)
         t = time.perf_counter()
         graph = _vmtk_graph(surf, [e.point_id for e in eps], inlet_idx, cap_center_ids=None, ds=step,
                             genus=info.genus, source=lm.source, res=res, seed_xyz=[e.xyz for e in eps])
         res.timings["centerlines"] += time.perf_counter() - t
         t = time.perf_counter()
         nodes, vessels = graph_to_network(graph, [eps[i].xyz for i in inlet_idx], lm=sub, ds=step,
-                                          source=lm.source, src_tag="labelmap+vmtk", res=res,
-                                          names_map=cfg.get("names"), surface=surf)
+                                          source=lm.source, src_tag="labelmap+vmtk", res=res, surface=surf)
         res.timings["network"] += time.perf_counter() - t
-        if len(keep) > 1:
-            pre = f"s{ci + 1}"
+        if len(systems) > 1:
+            pre = f"s{si + 1}"
             for n in nodes:
                 n["id"] = f"{pre}{n['id']}"
             for v in vessels:
                 v["from"], v["to"] = f"{pre}{v['from']}", f"{pre}{v['to']}"
-                if not lm.topcow:
-                    v["name"] = f"{pre}{v['name']}"
+        for v in vessels:
+            v["system"] = si
+        kind_of = {n["id"]: n for n in nodes}
+        for v in vessels:
+            for end in (v["from"], v["to"]):
+                if kind_of[end]["kind"] in ("inlet", "outlet"):
+                    boundary_ends.append((v["label"], np.asarray(kind_of[end]["xyz_mm"]), kind_of[end]["kind"]))
         all_nodes += nodes
         all_vessels += vessels
         surfaces.append(surf)
         res.info.setdefault("genus", []).append(info.genus)
+    name_vessels(all_vessels, topcow=lm.topcow, names_map=cfg.get("names"), source=cfg.get("yaml") or lm.source)
     res.nodes, res.vessels = all_nodes, all_vessels
     res.surface = _append(surfaces)
-    res.timings["total"] = time.perf_counter() - t0
     _check_topcow(lm, res)
+    radius_qc.check(res.vessels, replace_with_median=cfg.get("implausible_radius") == "median", source=lm.source,
+                    warn=lambda m: _warn(res.warnings, m))
+    res.timings["total"] = time.perf_counter() - t0
     return res
+
+
+def _continuation_inlets(endpoints, boundary_ends, cfg_inlets, source):
+    """Inlets of a system that continues a vessel of a larger system across a gap in the label map
+    (an ICA or MCA label in two pieces). The end of this system nearest to a boundary end of the same
+    label in the systems already built faces the gap, and blood crosses the gap: if that boundary end
+    is an inlet (the distal ICA begins there), the facing end is this piece's outlet and its inlet is
+    chosen among the others (labels.TOPCOW_INLETS ends first, the most inferior); if it is an outlet
+    (the proximal MCA ends there), the facing end is this piece's inlet. None when no end of this system
+    shares a label with a boundary end already built."""
+    from .labels import label_name
+
+    best = None
+    for i, e in enumerate(endpoints):
+        for label, xyz, kind in boundary_ends:
+            if label and label == label_name(e.label):
+                d = float(np.linalg.norm(e.xyz - xyz))
+                if best is None or d < best[0]:
+                    best = (d, i, kind)
+    if best is None:
+        return None
+    _, facing, kind = best
+    if kind == "outlet":
+        return [facing]
+    rest = [e for i, e in enumerate(endpoints) if i != facing]
+    chosen = _choose_inlets(rest, cfg_inlets, True, 0, source)
+    return [i if i < facing else i + 1 for i in chosen]
+
+
+def _finish(res: Result, cfg: dict, source: str) -> None:
+    """Names and radius QC of a single-system network (surface or centerline input)."""
+    name_vessels(res.vessels, topcow=False, names_map=cfg.get("names"), source=cfg.get("yaml") or source)
+    radius_qc.check(res.vessels, replace_with_median=cfg.get("implausible_radius") == "median", source=source,
+                    warn=lambda m: _warn(res.warnings, m))
+
+
+def _inlets_per_system(cfg_inlets, endpoints_per_system, source):
+    """patient.yaml inlets for each system: label names apply to every system; an [x, y, z] point
+    belongs to the system with the end nearest to it."""
+    out = [[] for _ in endpoints_per_system]
+    if not cfg_inlets:
+        return [None] * len(endpoints_per_system)
+    for want in cfg_inlets:
+        if isinstance(want, str):
+            for o in out:
+                o.append(want)
+            continue
+        if not (isinstance(want, (list, tuple)) and len(want) == 3
+                and all(isinstance(c, (int, float)) and not isinstance(c, bool) for c in want)):
+            raise InputError(f"inlet {want!r} is not a label name or an [x, y, z] point (LPS mm)", source=source,
+                             field="geometry_options.inlets")
+        p = np.asarray(want, float)
+        d = [min(np.linalg.norm(e.xyz - p) for e in eps) for eps in endpoints_per_system]
+        out[int(np.argmin(d))].append(want)
+    return out
 
 
 def _check_topcow(lm, res: Result) -> None:
@@ -464,8 +581,8 @@ def from_surface(poly, *, source: str, cfg=None, ds: float | None = None) -> Res
     res.timings["centerlines"] = time.perf_counter() - t
     t = time.perf_counter()
     res.nodes, res.vessels = graph_to_network(graph, [eps[i].xyz for i in inlet_idx], ds=step, source=source,
-                                              src_tag="surface+vmtk", res=res, names_map=cfg.get("names"),
-                                              closed_ends=closed_ends, surface=poly)
+                                              src_tag="surface+vmtk", res=res, closed_ends=closed_ends, surface=poly)
+    _finish(res, cfg, source)
     res.timings["network"] = time.perf_counter() - t
     res.surface = poly
     res.timings["total"] = time.perf_counter() - t0
@@ -497,7 +614,8 @@ def from_centerlines(paths: list[Path], *, source: str, src_tag: str, cfg=None, 
             return 0.0
         inlet_xyz = [graph.nodes[max(ends, key=end_radius)]] if ends else []
     res.nodes, res.vessels = graph_to_network(graph, inlet_xyz, ds=step, source=source, src_tag=src_tag, res=res,
-                                              names_map=cfg.get("names"), closed_ends=False)
+                                              closed_ends=False)
+    _finish(res, cfg, source)
     res.timings["network"] = time.perf_counter() - t0
     res.timings["total"] = time.perf_counter() - t0
     return res

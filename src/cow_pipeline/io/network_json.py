@@ -5,7 +5,8 @@ network.json::
     {"format": "cow_pipeline.network", "version": 1, "units": {...}, "source": "...",
      "nodes":   [{"id", "kind": "inlet"|"outlet"|"junction", "xyz_mm": [x, y, z] | null}, ...],
      "vessels": [{"name", "label", "from", "to", "length_mm", "r_proximal_mm", "r_distal_mm",
-                  "taper_k_per_cm", "source", ...extra fields (r_mean_mm, tortuosity)}, ...],
+                  "taper_k_per_cm", "source", ...extra fields (r_mean_mm, r_median_mm,
+                  r_inscribed_mean_mm, tortuosity, qc_flags)}, ...],
      "warnings": [...]}
 
 Coordinates are LPS millimetres. taper_k_per_cm is k of r(x) = r_p exp(-k x) (thesis 2.11),
@@ -25,7 +26,9 @@ from .atomic import atomic_write_text
 
 VESSEL_FIELDS = ("name", "label", "from", "to", "length_mm", "r_proximal_mm", "r_distal_mm", "taper_k_per_cm",
                  "source")
-EXTRA_FIELDS = ("r_mean_mm", "r_inscribed_mean_mm", "tortuosity")
+EXTRA_FIELDS = ("r_mean_mm", "r_median_mm", "r_inscribed_mean_mm", "tortuosity")
+#: text columns: the geometry stage's radius QC codes (geometry/radius_qc.py), ';'-joined, empty = plausible
+TEXT_FIELDS = ("qc_flags",)
 NODE_KINDS = ("inlet", "outlet", "junction")
 
 
@@ -33,7 +36,7 @@ def network_dict(nodes, vessels, *, source: str = "", warnings=(), patient: str 
     out_v = []
     for v in vessels:
         d = {k: v.get(k) for k in VESSEL_FIELDS}
-        for k in EXTRA_FIELDS:
+        for k in EXTRA_FIELDS + TEXT_FIELDS:
             if k in v:
                 d[k] = v[k]
         for k in ("length_mm", "r_proximal_mm", "r_distal_mm", "taper_k_per_cm") + EXTRA_FIELDS:
@@ -54,7 +57,7 @@ def network_dict(nodes, vessels, *, source: str = "", warnings=(), patient: str 
 
 def vessels_csv_text(net: dict) -> str:
     buf = io.StringIO()
-    fields = list(VESSEL_FIELDS) + [k for k in EXTRA_FIELDS if any(k in v for v in net["vessels"])]
+    fields = list(VESSEL_FIELDS) + [k for k in EXTRA_FIELDS + TEXT_FIELDS if any(k in v for v in net["vessels"])]
     w = csv.DictWriter(buf, fieldnames=fields, lineterminator="\n")
     w.writeheader()
     for v in net["vessels"]:

@@ -1,7 +1,9 @@
 """Vessel tables (CSV), the `vessels.csv` contract of docs/contracts.md: one row per vessel.
 
 Columns: name, label, from, to, length_mm, r_proximal_mm, r_distal_mm; optional taper_k_per_cm
-(checked against the radii), source, tortuosity. Units are mm here and converted to cm on reading.
+(checked against the radii), source, and the geometry stage's descriptive columns (tortuosity,
+r_mean_mm, r_median_mm, r_inscribed_mean_mm, qc_flags), which are accepted and not used. Units are
+mm here and converted to cm on reading.
 """
 
 from __future__ import annotations
@@ -14,7 +16,8 @@ from ..errors import InputError
 from ..units import MM_CM
 
 REQUIRED = ("name", "from", "to", "length_mm", "r_proximal_mm")
-OPTIONAL = ("label", "r_distal_mm", "taper_k_per_cm", "source", "tortuosity", "r_mean_mm", "r_inscribed_mean_mm")
+OPTIONAL = ("label", "r_distal_mm", "taper_k_per_cm", "source", "tortuosity", "r_mean_mm", "r_median_mm",
+            "r_inscribed_mean_mm", "qc_flags")
 
 
 def read_vessel_table(path) -> list[dict]:

@@ -19,14 +19,40 @@ from . import figures
 from .html import data_uri, render
 
 _FAILURE = re.compile(r"(bad input|numerical failure|error|exception|traceback|killed)", re.IGNORECASE)
+# what the stages print when they fail: the CLI's one paragraph, a batch's failed case, a traceback
+_STAGE_FAILED = re.compile(r"^cow-pipeline [\w-]+: (bad input|numerical failure): |^case \d+/\d+ \S+: FAILED: |"
+                           r"^Traceback \(most recent call last\)")
+_CASE_FAILED = re.compile(r"^case \d+/\d+ (\S+): FAILED: ")
+
+
+def _logs(patient_results: Path) -> list[Path]:
+    d = patient_results / "logs"
+    return sorted(d.glob("*.log")) if d.is_dir() else []
+
+
+def latest_failure(patient_results: Path, since: float = 0.0) -> str | None:
+    """The failure logged last by a stage of this patient, in a log written at or after `since` (a file
+    time): 'LOG: message', or None. A failure newer than the analysis means the analysis is out of date."""
+    for log in sorted(_logs(patient_results), key=lambda p: p.stat().st_mtime, reverse=True):
+        if log.stat().st_mtime < since:
+            continue
+        lines = log.read_text(errors="replace").splitlines()
+        for line in lines:
+            if _STAGE_FAILED.search(line):
+                if line.startswith("Traceback"):
+                    line = next((x for x in reversed(lines) if x.strip()), line)
+                return f"{log.name}: {line.strip()[:600]}"
+    return None
 
 
 def failure_reason(patient_results: Path) -> str:
-    """Why a patient has no analysis: the first failure paragraph in its logs, else what is missing."""
+    """Why a patient has no analysis: the latest failure paragraph in its logs, else what is missing."""
     if not patient_results.is_dir():
         return f"no results folder {patient_results.name}/ (the workflow did not run this patient)"
-    logs = sorted((patient_results / "logs").glob("*.log")) if (patient_results / "logs").is_dir() else []
-    for log in logs:
+    latest = latest_failure(patient_results)
+    if latest:
+        return latest
+    for log in _logs(patient_results):
         text = log.read_text(errors="replace")
         for line in text.splitlines():
             if _FAILURE.search(line):
@@ -69,8 +95,9 @@ def build_cohort(results_dir: Path, out_dir: Path, *, patients: list[str] | None
     for pid in patients:
         pres = results_dir / pid
         mpath = pres / "analysis" / "metrics.csv"
-        if not mpath.is_file():
-            missing.append({"patient": pid, "reason": failure_reason(pres)})
+        later = latest_failure(pres, since=mpath.stat().st_mtime) if mpath.is_file() else None
+        if later or not mpath.is_file():  # a stage that failed after the analysis was written outdates it
+            missing.append({"patient": pid, "reason": later or failure_reason(pres)})
             continue
         try:
             m = read_metrics(mpath)
@@ -97,3 +124,21 @@ def build_cohort(results_dir: Path, out_dir: Path, *, patients: list[str] | None
             date=provenance.now_utc(), git_revision=provenance.git_revision(), missing=missing,
             patients=overview, figures=figs))
     return out_dir, missing
+
+
+def patient_status(pid: str, patient_results: Path) -> str:
+    """One line: cases simulated, cases failed, and where the report is or why there is none."""
+    from ..io.results import find_simulations
+
+    sims = [d for d in find_simulations(patient_results) if (d / "summary.json").is_file()]
+    cases = patient_results / "cases"
+    since = cases.stat().st_mtime if cases.exists() else 0.0  # batches run from the current cases only
+    failed = sorted({m.group(1) for log in _logs(patient_results)
+                     if log.name.startswith("simulate") and log.stat().st_mtime >= since
+                     for m in map(_CASE_FAILED.match, log.read_text(errors="replace").splitlines()) if m})
+    report = patient_results / "report.html"
+    counts = f"{len(sims)} case(s) simulated, {len(failed)} failed" + (f" ({', '.join(failed)})" if failed else "")
+    later = latest_failure(patient_results, since=report.stat().st_mtime) if report.is_file() else None
+    if report.is_file() and not later:
+        return f"{pid}: {counts}; report {report}"
+    return f"{pid}: FAILED: {later or failure_reason(patient_results)}; {counts}; logs in {patient_results / 'logs'}"

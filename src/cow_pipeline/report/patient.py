@@ -1,7 +1,8 @@
 """The per-patient report: `results/<patient>/report.html` plus its figures as PNG files.
 
 Reads result files only: `sim/<scenario>/` (io/results.py), `analysis/` (computed in memory when the
-analyse stage has not run) and `geometry/qc.png` when the geometry stage made one.
+analyse stage has not run), and `geometry/qc.png` and the radius QC flags of `geometry/vessels.csv`
+when the geometry stage made them.
 """
 
 from __future__ import annotations
@@ -141,6 +142,45 @@ def build_patient_report(patient_results: Path, out_file: Path, *, patient_dir: 
     return Path(out_file)
 
 
+#: vessels.csv columns shown for vessels with a radius QC flag (geometry/radius_qc.py)
+GEOMETRY_QC_COLUMNS = {"name": "vessel", "label": "label", "qc_flags": "QC flags", "length_mm": "length [mm]",
+                       "r_proximal_mm": "r proximal [mm]", "r_distal_mm": "r distal [mm]",
+                       "r_median_mm": "r median [mm]"}
+
+
+def _geometry_qc(patient_results: Path) -> dict | None:
+    """The vessels the geometry stage flagged (geometry/vessels.csv `qc_flags`); None without that column."""
+    path = patient_results / "geometry" / "vessels.csv"
+    if not path.is_file():
+        return None
+    table = pd.read_csv(path, dtype={"qc_flags": str}, keep_default_na=False)
+    if "qc_flags" not in table.columns:
+        return None
+    flagged = table[table["qc_flags"].str.strip() != ""]
+    cols = [c for c in GEOMETRY_QC_COLUMNS if c in flagged.columns]
+    shown = flagged[cols].rename(columns=GEOMETRY_QC_COLUMNS)
+    return {"n_vessels": len(table), "n_flagged": len(flagged),
+            "table": table_html(shown, left=("vessel", "label", "QC flags")) if len(flagged) else None}
+
+
+def _provenance_record(patient_results: Path) -> dict | None:
+    """The workflow's provenance.json (written by the check stage) for the report: when the patient was
+    checked, with which software, the configuration as written and every input with its SHA-256."""
+    path = patient_results / "provenance.json"
+    if not path.is_file():
+        return None
+    import yaml
+
+    from ..io.jsonfile import read_json
+
+    d = read_json(path)
+    config = (d.get("configuration") or {}).get("patient.yaml") or {}
+    return {"checked_at": d.get("checked_at", "?"), "git_revision": d.get("git_revision", "?"),
+            "configuration": yaml.safe_dump(config, sort_keys=False, allow_unicode=True, width=110),
+            "inputs": table_html(pd.DataFrame(d.get("inputs") or []), left=("path", "sha256")),
+            "versions": table_html(pd.DataFrame([d.get("packages") or {}]))}
+
+
 def _render(patient_results, records, metrics, wia, order, figs, patient_dir) -> str:
     glance, control = _glance(metrics)
     meta = records[0].case.metadata
@@ -174,5 +214,6 @@ def _render(patient_results, records, metrics, wia, order, figs, patient_dir) ->
         solver_settings=json.dumps(records[0].case.solver.to_dict()),
         inputs=inputs, cases=table_html(cases, left=("path", "sha256")),
         git_revision=provenance.git_revision(), versions=table_html(versions),
-        references=meta.get("references") or [],
+        provenance_record=_provenance_record(patient_results),
+        references=meta.get("references") or [], geometry_qc=_geometry_qc(patient_results),
     )
