@@ -155,9 +155,11 @@ def test_bad_config_is_rejected(tmp_path):
     assert "patiens" in proc.stdout + proc.stderr
 
 
-def test_lint_clean():
-    proc = subprocess.run([str(SNAKEMAKE), "--lint", "--snakefile", str(ROOT / "Snakefile")], capture_output=True,
-                          text=True, cwd=ROOT)
+def test_lint_clean(tmp_path):
+    """`snakemake --lint` on the real patients (run in a scratch folder: lint writes a log there)."""
+    (tmp_path / "config").mkdir()
+    (tmp_path / "config" / "config.yaml").write_text(f"patients_dir: {ROOT / 'data' / 'patients'}\nresults_dir: r\n")
+    proc = snakemake(tmp_path, "--lint")
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "Lints for" not in proc.stdout + proc.stderr
 
