@@ -136,13 +136,16 @@ def sweep_variant(rec: SimulationRecord) -> tuple[str, str]:
 
 
 def scenario_metrics(rec: SimulationRecord) -> list[dict]:
-    """One row per vessel: scenario, sweep, variant, vessel, label, the area reduction, x of the probe, METRICS."""
+    """One row per vessel: scenario, sweep, variant, the outlet models, vessel, label, the area reduction, x of
+    the probe, METRICS."""
     total = total_inflow_ml_s(rec)
     sweep, variant = sweep_variant(rec)
+    outlets = "+".join(sorted({b.kind for b in rec.case.boundaries if b.role == "impedance"}))
     rows = []
     for v in rec.case.network.vessels:
         k = rec.midpoint(v.name)
-        row = {"scenario": rec.scenario, "sweep": sweep, "variant": variant, "vessel": v.name, "label": v.label,
+        row = {"scenario": rec.scenario, "sweep": sweep, "variant": variant, "outlets": outlets, "vessel": v.name,
+               "label": v.label,
                "area_reduction": area_reduction(rec), "x_cm": float(rec.probe_x_cm[k])}
         row.update(pressure_metrics(rec.p_dyn_cm2[k]))
         row.update(flow_metrics(rec.t_s, rec.q_ml_s[k], total_inflow_ml_s=total))

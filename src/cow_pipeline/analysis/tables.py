@@ -59,7 +59,7 @@ def wia_table(rec: SimulationRecord) -> pd.DataFrame:
 
 
 def sweep_table(metrics: pd.DataFrame) -> pd.DataFrame:
-    long = metrics.melt(id_vars=["scenario", "sweep", "variant", "vessel", "label", "area_reduction"],
+    long = metrics.melt(id_vars=["scenario", "sweep", "variant", "outlets", "vessel", "label", "area_reduction"],
                         value_vars=list(SWEEP_METRICS), var_name="metric", value_name="value")
     # the control: the least area reduction among the hand-written scenarios (all, if there are none)
     plain = long[long["sweep"].fillna("") == ""]

@@ -242,13 +242,18 @@ def metrics_vs_area_reduction(metrics, path: Path) -> Path:
     fig, axes = plt.subplots(2, 2, figsize=(10, 7))
     colours = {v: f"C{i % 10}" for i, v in enumerate(dict.fromkeys(metrics["vessel"]))}
     styles = ["-", "--", ":", "-."]
-    groups = list(dict.fromkeys(zip(metrics["sweep"].fillna(""), metrics["variant"].fillna(""))))
+    # one line per vessel and group of scenarios that differ only in area reduction: the hand-written ones
+    # per outlet model (Windkessels, trees), each sweep per variant
+    outlets = metrics["outlets"].fillna("") if "outlets" in metrics else metrics["sweep"].map(lambda _: "")
+    keys = list(zip(metrics["sweep"].fillna(""), metrics["variant"].fillna(""), outlets))
+    groups = list(dict.fromkeys(keys))
+    several_outlets = len({k[2] for k in groups}) > 1
     for ax, (col, label) in zip(axes.flat, panels):
-        for gi, (sweep, variant) in enumerate(groups):
-            sel = (metrics["sweep"].fillna("") == sweep) & (metrics["variant"].fillna("") == variant)
+        for gi, (sweep, variant, out) in enumerate(groups):
+            sel = np.array([k == (sweep, variant, out) for k in keys])
             for name, grp in metrics[sel].groupby("vessel", sort=False):
                 g = grp.sort_values("area_reduction")
-                tag = f" ({sweep}: {variant})" if sweep else ""
+                tag = f" ({sweep}: {variant})" if sweep else (f" ({out})" if several_outlets else "")
                 ax.plot(100 * g["area_reduction"], g[col], styles[gi % len(styles)], marker="o" if not sweep else ".",
                         ms=4, lw=1.5 if not sweep else 1.0, color=colours[name], label=f"{name}{tag}")
         ax.set_xlabel("stenosis area reduction [%]")
