@@ -1,5 +1,5 @@
 """The cluster path: the whole workflow through snakemake-executor-plugin-cluster-generic with the
-project's profile (workflow/profiles/cluster-generic), its submit command replaced by a script that runs
+project's profile (profiles/cluster-generic), its submit command replaced by a script that runs
 each job script in the background. Jobs really are submitted (per-patient groups, one per simulation
 batch) and the results equal the local run's."""
 
@@ -30,7 +30,7 @@ def test_cluster_generic_run_submits_jobs_and_matches_the_local_run(local_run, t
     pytest.importorskip("snakemake_executor_plugin_cluster_generic")
     local, _ = local_run
     wd = make_cohort(tmp_path)
-    proc = snakemake(wd, "--workflow-profile", str(ROOT / "workflow" / "profiles" / "cluster-generic"),
+    proc = snakemake(wd, "--workflow-profile", str(ROOT / "profiles" / "cluster-generic"),
                      "--cluster-generic-submit-cmd", f"sh {ROOT / 'tests' / 'workflow' / 'local_submit.sh'} {{name}}",
                      "--jobs", "2", "--latency-wait", "10")
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]

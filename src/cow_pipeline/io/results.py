@@ -76,8 +76,9 @@ def write_waveforms_csv(path: Path, result) -> None:
             q = at_store(result.probe_q[k])
             p = at_store(result.probe_p[k]) / MMHG_DYN_CM2
             block = np.column_stack([np.full_like(t, pr.x_cm), t, p, q, a, q / a])
-            for r in block:
-                fh.write(f"{pr.vessel},{r[0]:.6g},{r[1]:.6g},{r[2]:.6g},{r[3]:.6g},{r[4]:.6g},{r[5]:.6g}\n")
+            # one %-format per row over plain tuples: twice as fast as an f-string per row
+            row = pr.vessel.replace("%", "%%") + ",%.6g,%.6g,%.6g,%.6g,%.6g,%.6g"
+            fh.write("\n".join(map(row.__mod__, map(tuple, block.tolist()))) + "\n")
 
 
 def write_npz(path: Path, *, stored: dict, deflated: dict) -> None:

@@ -14,6 +14,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import networkx as nx  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from ..analysis.metrics import METRIC_UNITS, METRICS  # noqa: E402
 from ..analysis.tables import record_wave_intensity  # noqa: E402
@@ -39,6 +40,19 @@ def _save(fig, path: Path) -> Path:
 def _store_stride(rec) -> int:
     """Plot at about 1 ms: a probe series at every solver step has ~70 000 samples per cycle."""
     return max(1, int(round(1e-3 / rec.sample_dt_s)))
+
+
+def _row_axes(n_rows: int, n_cols: int = 1, *, width: float, row_height: float, top_in: float = 0.6,
+              bottom_in: float = 0.6, left_in: float = 0.95, right_in: float = 0.25, wspace: float = 0.28):
+    """A figure of n_rows x n_cols axes sharing x, with margins fixed in inches: a layout engine
+    (tight_layout) measures every tick label of every axes, which dominates the cost of the tall per-vessel
+    figures."""
+    height = n_rows * row_height + top_in + bottom_in
+    fig, axes = plt.subplots(n_rows, n_cols, figsize=(width, height), squeeze=False, sharex=True,
+                             gridspec_kw=dict(left=left_in / width, right=1 - right_in / width,
+                                              top=1 - top_in / height, bottom=bottom_in / height,
+                                              hspace=0.35 / row_height, wspace=wspace))
+    return fig, (axes[:, 0] if n_cols == 1 else axes)
 
 
 def _scenario_colours(names):
@@ -120,24 +134,27 @@ def pressure_flow_positions(rec, path: Path) -> Path:
     """Pressure and flow over the last cycle at each vessel's inlet, midpoint and outlet (one scenario)."""
     vessels = rec.vessel_names
     st = _store_stride(rec)
-    fig, axes = plt.subplots(len(vessels), 2, figsize=(10, 2.1 * len(vessels) + 0.6), squeeze=False, sharex=True)
+    fig, axes = _row_axes(len(vessels), 2, width=10.0, row_height=1.9)
     t = rec.t_s[::st]
     for i, name in enumerate(vessels):
         L = rec.case.network.vessel(name).length_cm
         for frac, label in POSITIONS:
             k = rec.nearest_probe(name, frac * L)
-            lab = f"{label} (x = {rec.probe_x_cm[k]:.1f} cm)"
-            axes[i, 0].plot(t, rec.p_dyn_cm2[k, ::st] / MMHG_DYN_CM2, label=lab)
-            axes[i, 1].plot(t, rec.q_ml_s[k, ::st], label=lab)
+            axes[i, 0].plot(t, rec.p_dyn_cm2[k, ::st] / MMHG_DYN_CM2, label=label)
+            axes[i, 1].plot(t, rec.q_ml_s[k, ::st], label=label)
         axes[i, 0].set_ylabel(f"{name}\np [mmHg]")
-        axes[i, 1].set_ylabel("q [ml/s]")
-        axes[i, 1].legend(fontsize=7, loc="upper right")
+        axes[i, 1].set_ylabel(f"q [ml/s]\n(L = {L:.1f} cm)")
         for ax in axes[i]:
             ax.grid(alpha=0.3)
     for ax in axes[-1]:
         ax.set_xlabel("t [s] (last cycle)")
-    fig.suptitle(f"Pressure and flow along each vessel, scenario {rec.scenario}", fontsize=10)
-    fig.tight_layout()
+    # one legend for the figure: a legend per row costs more to lay out than the row's lines
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, ["inlet (x = 0)", "midpoint (probe nearest L/2)", "outlet (x = L)"], loc="upper right",
+               ncol=3, fontsize=7.5, frameon=False, bbox_to_anchor=(1 - 0.25 / fig.get_figwidth(),
+                                                                   1 - 0.35 / fig.get_figheight()))
+    fig.suptitle(f"Pressure and flow along each vessel, scenario {rec.scenario}", fontsize=10,
+                 x=0.3, y=1 - 0.25 / fig.get_figheight())
     return _save(fig, path)
 
 
@@ -145,7 +162,7 @@ def scenario_overlays(records, path: Path) -> Path:
     """Midpoint pressure and flow of every vessel, one line per scenario."""
     vessels = records[0].vessel_names
     colours = _scenario_colours([r.scenario for r in records])
-    fig, axes = plt.subplots(len(vessels), 2, figsize=(10, 2.1 * len(vessels) + 0.6), squeeze=False, sharex=True)
+    fig, axes = _row_axes(len(vessels), 2, width=10.0, row_height=1.9)
     for rec in records:
         st = _store_stride(rec)
         for i, name in enumerate(vessels):
@@ -161,39 +178,54 @@ def scenario_overlays(records, path: Path) -> Path:
     axes[0, 1].legend(fontsize=7, loc="upper right", title="scenario", title_fontsize=7)
     for ax in axes[-1]:
         ax.set_xlabel("t [s] (last cycle)")
-    fig.suptitle("Midpoint pressure and flow across scenarios", fontsize=10)
-    fig.tight_layout()
+    fig.suptitle("Midpoint pressure and flow across scenarios", fontsize=10, y=1 - 0.25 / fig.get_figheight())
     return _save(fig, path)
 
 
 def wave_intensity_grid(records, path: Path) -> Path:
-    """Separated wave intensity dI/dt^2 at each vessel's midpoint: rows vessels, columns scenarios."""
+    """Separated wave intensity dI/dt^2 at each vessel's midpoint: one row per vessel, the scenarios side by
+    side along the row (each over its own last cycle) on one shared intensity scale.
+
+    One axes per vessel rather than one per vessel and scenario: a 16-vessel, 5-scenario patient would need
+    80 axes, and matplotlib's cost grows with the number of axes (ticks, layout), not with the lines; a
+    cohort renders this figure once per patient."""
     vessels = records[0].vessel_names
-    ns = len(records)
-    fig, axes = plt.subplots(len(vessels), ns, figsize=(max(2.6 * ns + 1.2, 8.0), 2.0 * len(vessels) + 0.9), squeeze=False,
-                             sharex=True, sharey="row")
-    for j, rec in enumerate(records):
-        for i, name in enumerate(vessels):
+    period = max(float(r.t_s[-1] - r.t_s[0]) for r in records)
+    gap = 0.12 * period
+    offsets = [j * (period + gap) for j in range(len(records))]
+    fig, axes = _row_axes(len(vessels), width=max(2.4 * len(records) + 1.6, 8.0), row_height=1.7,
+                          top_in=0.9, bottom_in=0.85)
+    for i, name in enumerate(vessels):
+        ax = axes[i]
+        for j, rec in enumerate(records):
             wi = record_wave_intensity(rec, rec.midpoint(name))
-            ax = axes[i, j]
-            # ~4000 points a line: tens of thousands of samples per cycle only blur the drawn line
-            st = max(1, len(wi.t_s) // 4000)
+            # ~2000 points a line: tens of thousands of samples per cycle only blur the drawn line
+            st = max(1, len(wi.t_s) // 2000)
+            t = wi.t_s[::st] - wi.t_s[0] + offsets[j]
             for w in WAVES:
-                ax.plot(wi.t_s[::st], wi.wave_series(w)[::st] * wi.per_dt2 / 1e3, color=WAVE_COLOURS[w], lw=1.0,
-                        label=f"{w} ({WAVE_NAMES[w]})")
-            ax.axhline(0, color="k", lw=0.5)
-            ax.grid(alpha=0.3)
-            if i == 0:
-                ax.set_title(rec.scenario, fontsize=8)
-            if j == 0:
-                ax.set_ylabel(f"{name} (mid)\ndI/dt² [kW/m²/s²]", fontsize=8)
-            if i == len(vessels) - 1:
-                ax.set_xlabel("t [s]")
-    handles, labels = axes[0, 0].get_legend_handles_labels()
+                ax.plot(t, wi.wave_series(w)[::st] * wi.per_dt2 / 1e3, color=WAVE_COLOURS[w], lw=0.9,
+                        label=f"{w} ({WAVE_NAMES[w]})" if j == 0 else None)
+        for j in range(1, len(records)):
+            ax.axvline(offsets[j] - 0.5 * gap, color="#7f8c8d", lw=0.8)
+        ax.axhline(0, color="k", lw=0.5)
+        ax.grid(alpha=0.3)
+        ax.set_xlim(-0.02 * period, offsets[-1] + period * 1.02)
+        ax.set_ylabel(f"{name} (mid)\ndI/dt² [kW/m²/s²]", fontsize=8)
+        ax.tick_params(labelsize=7)
+    local = [v for v in MaxNLocator(nbins=3, steps=[1, 2, 2.5, 5, 10]).tick_values(0.0, period)
+             if -1e-9 <= v <= period * (1 + 1e-9)]
+    ticks = [o + v for o in offsets for v in local]
+    for ax in axes:
+        ax.set_xticks(ticks, [f"{v:g}" for _ in offsets for v in local] if ax is axes[-1] else [])
+    for j, rec in enumerate(records):
+        axes[0].text(offsets[j] + 0.5 * period, 1.02, rec.scenario, transform=axes[0].get_xaxis_transform(),
+                     ha="center", va="bottom", fontsize=8)
+    axes[-1].set_xlabel("t [s] within each scenario's last cycle")
+    handles, labels = axes[0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=7.5, frameon=False)
     fig.suptitle("Separated wave intensity at the vessel midpoints (forward dI+ > 0, backward dI- < 0), "
-                 f"sampled every {records[0].sample_dt_s * 1e3:.3g} ms", fontsize=9)
-    fig.tight_layout(rect=(0, 0.04, 1, 1))
+                 f"sampled every {records[0].sample_dt_s * 1e3:.3g} ms; scenarios side by side", fontsize=9,
+                 y=1 - 0.3 / fig.get_figheight())
     return _save(fig, path)
 
 

@@ -1,5 +1,5 @@
 # Any batch system with a submit command (snakemake-executor-plugin-cluster-generic, in the `workflow` extra):
-#   snakemake --workflow-profile workflow/profiles/cluster-generic
+#   snakemake --workflow-profile profiles/cluster-generic
 # The submit command below is SLURM's sbatch; put your site's (qsub, bsub, ...) with the same resources.
 # Snakemake appends the job script to it and reads the job id from its output. docs/cluster.md explains
 # how a cohort maps onto jobs.

@@ -1,5 +1,5 @@
 # Cluster runs (needs `pip install snakemake-executor-plugin-slurm`):
-#   snakemake --workflow-profile workflow/profiles/slurm
+#   snakemake --workflow-profile profiles/slurm
 # Resources per rule come from the rules (mem_mb, runtime in minutes). One SLURM job per patient for its
 # short steps before (check, geometry, cases) and after (analyse, report) the simulations; each simulate
 # job runs up to cases_per_job cases in one process (docs/cluster.md).
