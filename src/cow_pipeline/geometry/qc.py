@@ -15,6 +15,12 @@ from pathlib import Path
 
 import numpy as np
 
+# matplotlib's "tab20" colours, one per vessel in every QC drawing; written out so that the pyvista
+# render process need not import matplotlib (0.4 s) for them
+VESSEL_COLOURS = ("#1f77b4", "#aec7e8", "#ff7f0e", "#ffbb78", "#2ca02c", "#98df8a", "#d62728", "#ff9896",
+                  "#9467bd", "#c5b0d5", "#8c564b", "#c49c94", "#e377c2", "#f7b6d2", "#7f7f7f", "#c7c7c7",
+                  "#bcbd22", "#dbdb8d", "#17becf", "#9edae5")
+
 
 def render_qc(surface, vessels, out_png, *, timeout_s: float = 120.0) -> str | None:
     """Write out_png; returns None on success or the reason it could not be drawn."""
@@ -73,12 +79,11 @@ def network_schematic_png(net: dict, out_png) -> None:
     else:
         pos = nx.kamada_kawai_layout(nx.Graph(g)) if g.number_of_nodes() > 2 else nx.spring_layout(g, seed=1)
     fig, ax = plt.subplots(figsize=(8, 6), dpi=120)
-    cmap = matplotlib.colormaps["tab20"]
     for i, (a, b, d) in enumerate(g.edges(data=True)):
         v = d["vessel"]
         r_mean = 0.5 * (float(v["r_proximal_mm"]) + float(v.get("r_distal_mm") or v["r_proximal_mm"]))
         (x0, y0), (x1, y1) = pos[a], pos[b]
-        ax.plot([x0, x1], [y0, y1], color=cmap(i % 20), lw=2.0 + 3.0 * r_mean, solid_capstyle="round")
+        ax.plot([x0, x1], [y0, y1], color=VESSEL_COLOURS[i % 20], lw=2.0 + 3.0 * r_mean, solid_capstyle="round")
         ax.annotate(f"{v['name']}\n{float(v['length_mm']):.1f} mm, r {float(v['r_proximal_mm']):.2f}"
                     f"-{float(v.get('r_distal_mm') or v['r_proximal_mm']):.2f} mm",
                     ((x0 + x1) / 2, (y0 + y1) / 2), fontsize=7, ha="center", va="center",
@@ -105,10 +110,9 @@ def _fallback(vessels, out_png) -> str:
         import matplotlib.pyplot as plt
 
         fig, ax = plt.subplots(figsize=(8, 6), dpi=120)
-        cmap = matplotlib.colormaps["tab20"]
         for i, v in enumerate(vessels):
             xyz = np.asarray(v["_xyz"])
-            ax.plot(xyz[:, 0], xyz[:, 1], color=cmap(i % 20), lw=2)
+            ax.plot(xyz[:, 0], xyz[:, 1], color=VESSEL_COLOURS[i % 20], lw=2)
             m = xyz[len(xyz) // 2]
             ax.annotate(v["name"], (m[0], m[1]), fontsize=8)
         ax.set_aspect("equal")
@@ -137,16 +141,13 @@ def _draw(npz_path: str, png_path: str) -> None:
         tri = d["surf_tri"]
         faces = np.column_stack([np.full(len(tri), 3), tri]).ravel()
         pl.add_mesh(pv.PolyData(d["surf_pts"], faces), color="lightgray", opacity=0.25)
-    import matplotlib
-
-    cmap = matplotlib.colormaps["tab20"]
     label_pts, label_txt = [], []
     for i, name in enumerate(names):
         xyz = d[f"v{i}"]
         if len(xyz) < 2:
             continue
         line = pv.lines_from_points(xyz)
-        pl.add_mesh(line, color=cmap(i % 20)[:3], line_width=5)
+        pl.add_mesh(line, color=VESSEL_COLOURS[i % 20], line_width=5)
         label_pts.append(xyz[len(xyz) // 2])
         label_txt.append(str(name))
     if label_pts:

@@ -41,8 +41,11 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from scipy.optimize import nnls
-from scipy.special import jv
+
+# scipy.special (Bessel functions) and scipy.optimize (NNLS) are imported where a tree is computed: every
+# pipeline stage imports this module (case.py -> physics/boundary.py), scipy costs ~0.4 s per process to
+# import, and a cohort runs six processes per patient of which only those with structured-tree outlets
+# ever compute a tree.
 
 # Olufsen's fit of E h / r0 (also the network's default wall, physics/wall.py)
 K1, K2, K3 = 2.0e7, -22.53, 8.65e5
@@ -88,6 +91,8 @@ class TreeGeometry:
 
 def womersley_factor(w: np.ndarray) -> np.ndarray:
     """F(w) = 2 J1(z) / (z J0(z)), z = i^{3/2} w; F -> 1 - i w^2 / 8 as w -> 0."""
+    from scipy.special import jv  # deferred: see the imports at the top
+
     w = np.asarray(w, dtype=float)
     out = np.empty(w.shape, dtype=complex)
     small = w < 1e-3
@@ -175,6 +180,8 @@ def fit_relaxation(omega: np.ndarray, Z: np.ndarray, Z0: float, *, n_terms: int 
     every element is passive, so their sum is. Z(0) = r + sum a_m is held exactly (a heavily weighted
     row). Since b i w t / (1 + i w t) = b - b / (1 + i w t), the fit is returned in the one form the
     kernel needs, r_inf = r + sum b_m and R_m = a_m - b_m."""
+    from scipy.optimize import nnls  # deferred: see the imports at the top
+
     tau = np.geomspace(tau_min, tau_max, n_terms)
     w = np.asarray(omega, dtype=float)
     low = 1.0 / (1.0 + 1j * w[:, None] * tau[None, :])

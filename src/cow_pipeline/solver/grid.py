@@ -44,146 +44,166 @@ class Probe:
     weight: float
 
 
+def split_into_segments(case) -> tuple[list[Segment], list[list[int]], dict, list[list[int]]]:
+    """Each vessel's segments (an interior stenosis cuts a vessel at the lesion) and its cell counts
+    (dz, or enough cells that the area changes by at most max_area_change_per_cell per cell), the
+    stenoses' Young-Tsai losses (6.1) per segment end, and the two-end junctions joining the pieces.
+
+    Returns (segments, segment ids per vessel, {end: (viscous, turbulent, inertance)}, internal junctions)."""
+    settings = case.solver
+    blood = case.blood
+    segments: list[Segment] = []
+    seg_of_vessel: list[list[int]] = []
+    end_losses: dict[int, tuple[float, float, float]] = {}
+    internal_junctions: list[list[int]] = []
+    for vi, v in enumerate(case.network.vessels):
+        cuts = sorted(s.position_fraction * v.length_cm for s in v.stenoses
+                      if s.at == "interior" and s.area_reduction > 0)
+        bounds = [0.0] + cuts + [v.length_cm]
+        if v.n_nodes:
+            n_total_cells = v.n_nodes - 1
+        else:
+            dlnA = abs(2.0 * math.log(v.r_distal_cm / v.r_proximal_cm))
+            n_total_cells = max(1, round(v.length_cm / settings.dz_cm),
+                                math.ceil(dlnA / settings.max_area_change_per_cell - 1e-9))
+        ids = []
+        for a, b in zip(bounds[:-1], bounds[1:]):
+            if b - a <= 0:
+                raise InputError("two interior stenoses at the same position", source=case.source,
+                                 field=f"vessels[{v.name}].stenoses")
+            cells = max(MIN_NODES - 1, round(n_total_cells * (b - a) / v.length_cm))
+            ids.append(len(segments))
+            segments.append(Segment(vessel=vi, x0_cm=a, x1_cm=b, n=cells + 1))
+        seg_of_vessel.append(ids)
+        for a, b in zip(ids[:-1], ids[1:]):
+            internal_junctions.append([2 * a + 1, 2 * b + 0])
+        for s in v.stenoses:
+            if s.area_reduction <= 0:
+                continue  # the control case: no lesion
+            if s.at == "inlet":
+                end, x = 2 * ids[0] + 0, 0.0
+            elif s.at == "outlet":
+                end, x = 2 * ids[-1] + 1, v.length_cm
+            else:
+                xc = s.position_fraction * v.length_cm
+                k = next(i for i, sid in enumerate(ids) if abs(segments[sid].x0_cm - xc) < 1e-12)
+                end, x = 2 * ids[k] + 0, xc
+            rp = float(v.r0_cm(x))
+            loss = young_tsai(r_p_cm=rp, area_reduction=s.area_reduction, length_cm=s.length_fraction *
+                              v.length_cm, mu_g_cm_s=blood.viscosity_g_cm_s, rho_g_cm3=blood.density_g_cm3,
+                              Kt=s.Kt, Ku=s.Ku)
+            a0, b0, c0 = end_losses.get(end, (0.0, 0.0, 0.0))
+            end_losses[end] = (a0 + loss.viscous_dyn_s_cm5, b0 + loss.turbulent_dyn_s2_cm8,
+                               c0 + loss.inertance_g_cm4)
+    return segments, seg_of_vessel, end_losses, internal_junctions
+
+
+@dataclass(frozen=True)
+class WallArrays:
+    """Wall data at a set of points: A0 [cm^2], f [dyn/cm^2], the taper source coefficients of (2.17),
+    dA0/dx [cm] and df/dx [dyn/cm^3]."""
+
+    A0: np.ndarray
+    f: np.ndarray
+    t1: np.ndarray
+    t2: np.ndarray
+    dA0: np.ndarray
+    df: np.ndarray
+
+
 class Grid:
-    """Arrays for the kernels plus the maps back to vessels and positions."""
+    """Arrays for the kernels plus the maps back to vessels and positions. Built in stages, each a named
+    builder: segments, node arrays, wall data, junctions, boundaries, probes."""
 
     def __init__(self, case):
         self.case = case
-        blood = case.blood
-        rho = blood.density_g_cm3
-        nu = blood.nu_cm2_s
-        T = case.period_s
-        settings = case.solver
-        vessels = case.network.vessels
-        self.rho = rho
+        self.rho = case.blood.density_g_cm3
+        self.segments, self.seg_of_vessel, self.end_losses, internal_junctions = split_into_segments(case)
+        self._build_node_arrays()
+        self._build_wall_arrays()
+        self._build_junctions(internal_junctions)
+        self._build_boundaries()
+        self._build_probes()
 
-        # ---- segments -------------------------------------------------------------------------
-        segments: list[Segment] = []
-        seg_of_vessel: list[list[int]] = []
-        end_losses: dict[int, tuple[float, float, float]] = {}
-        internal_junctions: list[list[int]] = []
-        for vi, v in enumerate(vessels):
-            cuts = sorted(s.position_fraction * v.length_cm for s in v.stenoses
-                          if s.at == "interior" and s.area_reduction > 0)
-            bounds = [0.0] + cuts + [v.length_cm]
-            if v.n_nodes:
-                n_total_cells = v.n_nodes - 1
-            else:
-                dlnA = abs(2.0 * math.log(v.r_distal_cm / v.r_proximal_cm))
-                n_total_cells = max(1, round(v.length_cm / settings.dz_cm),
-                                    math.ceil(dlnA / settings.max_area_change_per_cell - 1e-9))
-            ids = []
-            for a, b in zip(bounds[:-1], bounds[1:]):
-                if b - a <= 0:
-                    raise InputError("two interior stenoses at the same position", source=case.source,
-                                     field=f"vessels[{v.name}].stenoses")
-                cells = max(MIN_NODES - 1, round(n_total_cells * (b - a) / v.length_cm))
-                ids.append(len(segments))
-                segments.append(Segment(vessel=vi, x0_cm=a, x1_cm=b, n=cells + 1))
-            seg_of_vessel.append(ids)
-            for a, b in zip(ids[:-1], ids[1:]):
-                internal_junctions.append([2 * a + 1, 2 * b + 0])
-            for s in v.stenoses:
-                if s.area_reduction <= 0:
-                    continue  # the control case: no lesion
-                if s.at == "inlet":
-                    end, x = 2 * ids[0] + 0, 0.0
-                elif s.at == "outlet":
-                    end, x = 2 * ids[-1] + 1, v.length_cm
-                else:
-                    xc = s.position_fraction * v.length_cm
-                    k = next(i for i, sid in enumerate(ids) if abs(segments[sid].x0_cm - xc) < 1e-12)
-                    end, x = 2 * ids[k] + 0, xc
-                rp = float(v.r0_cm(x))
-                loss = young_tsai(r_p_cm=rp, area_reduction=s.area_reduction, length_cm=s.length_fraction *
-                                  v.length_cm, mu_g_cm_s=blood.viscosity_g_cm_s, rho_g_cm3=rho, Kt=s.Kt, Ku=s.Ku)
-                a0, b0, c0 = end_losses.get(end, (0.0, 0.0, 0.0))
-                end_losses[end] = (a0 + loss.viscous_dyn_s_cm5, b0 + loss.turbulent_dyn_s2_cm8,
-                                   c0 + loss.inertance_g_cm4)
-        self.segments = segments
-        self.seg_of_vessel = seg_of_vessel
-        nseg = len(segments)
-
-        # ---- node arrays ----------------------------------------------------------------------
+    def _build_node_arrays(self) -> None:
+        """Offsets, spacing, wall law, reference pressure and friction per segment; node positions."""
+        case, segments, vessels = self.case, self.segments, self.case.network.vessels
         nn = np.array([s.n for s in segments], dtype=np.int64)
-        off = np.zeros(nseg, dtype=np.int64)
+        off = np.zeros(len(segments), dtype=np.int64)
         off[1:] = np.cumsum(nn)[:-1]
-        NT = int(nn.sum())
-        self.off, self.nn, self.n_nodes_total = off, nn, NT
+        self.off, self.nn, self.n_nodes_total = off, nn, int(nn.sum())
         self.dx = np.array([s.dx_cm for s in segments])
         self.seg_law = np.array([LAW_SIGN[vessels[s.vessel].wall.law] for s in segments], dtype=np.int64)
         self.seg_p0 = np.array([vessels[s.vessel].p0_dyn_cm2 for s in segments])
-        kr = [friction_coefficients(vessels[s.vessel].friction, nu, T) for s in segments]
+        kr = [friction_coefficients(vessels[s.vessel].friction, case.blood.nu_cm2_s, case.period_s)
+              for s in segments]
         self.krc = np.array([k[0] for k in kr])
         self.krs = np.array([k[1] for k in kr])
-
-        x_node = np.zeros(NT)  # position along the vessel
-        x_half = np.zeros(NT)
+        x_node = np.zeros(self.n_nodes_total)  # position along the vessel
+        x_half = np.zeros(self.n_nodes_total)
         for si, s in enumerate(segments):
             o = off[si]
             x_node[o:o + s.n] = np.linspace(s.x0_cm, s.x1_cm, s.n)
             x_half[o:o + s.n - 1] = 0.5 * (x_node[o:o + s.n - 1] + x_node[o + 1:o + s.n])
             x_half[o + s.n - 1] = x_node[o + s.n - 1]
-        self.x_node = x_node
+        self.x_node, self.x_half = x_node, x_half
 
-        def wall_arrays(xs):
-            A0 = np.zeros(NT)
-            f = np.zeros(NT)
-            t1 = np.zeros(NT)
-            t2 = np.zeros(NT)
-            dA0_all = np.zeros(NT)
-            df_all = np.zeros(NT)
-            for si, s in enumerate(segments):
-                v = vessels[s.vessel]
-                sl = slice(off[si], off[si] + s.n)
-                x = xs[sl]
-                r0 = v.r0_cm(x)
-                dr = v.dr0_dx(x)
-                A0[sl] = math.pi * r0**2
-                fv = v.wall.f_dyn_cm2(r0)
-                f[sl] = fv
-                dA0 = 2.0 * math.pi * r0 * dr
-                df = v.wall.df_dr0(r0) * dr
-                a, b = taper_coefficients(LAW_SIGN[v.wall.law], fv, df, A0[sl], dA0, rho)
-                t1[sl] = a
-                t2[sl] = b
-                dA0_all[sl] = dA0
-                df_all[sl] = df
-            return A0, f, t1, t2, dA0_all, df_all
+    def wall_at(self, xs: np.ndarray) -> WallArrays:
+        """The wall data at positions xs (one per node, along each node's vessel)."""
+        out = WallArrays(*(np.zeros(self.n_nodes_total) for _ in range(6)))
+        for si, s in enumerate(self.segments):
+            v = self.case.network.vessels[s.vessel]
+            sl = slice(self.off[si], self.off[si] + s.n)
+            r0 = v.r0_cm(xs[sl])
+            dr = v.dr0_dx(xs[sl])
+            out.A0[sl] = math.pi * r0**2
+            out.f[sl] = v.wall.f_dyn_cm2(r0)
+            out.dA0[sl] = 2.0 * math.pi * r0 * dr
+            out.df[sl] = v.wall.df_dr0(r0) * dr
+            out.t1[sl], out.t2[sl] = taper_coefficients(LAW_SIGN[v.wall.law], out.f[sl], out.df[sl], out.A0[sl],
+                                                        out.dA0[sl], self.rho)
+        return out
 
-        self.A0, self.f, self.t1, self.t2, self.dA0, self.df = wall_arrays(x_node)
+    def _build_wall_arrays(self) -> None:
+        """A0, f and the taper coefficients at the nodes and at the half points j + 1/2 (stored at j),
+        the pressure-flux coefficient B(A) of each, and a check that every wall is stiff."""
+        rho, off = self.rho, self.off
+        node = self.wall_at(self.x_node)
+        self.A0, self.f, self.t1, self.t2, self.dA0, self.df = (node.A0, node.f, node.t1, node.t2, node.dA0,
+                                                                node.df)
         self.invA0 = 1.0 / self.A0
         self.sqA0 = np.sqrt(self.A0)
-        A0h, self.fh, self.t1h, self.t2h, _, _ = wall_arrays(x_half)
+        half = self.wall_at(self.x_half)
+        A0h, self.fh, self.t1h, self.t2h = half.A0, half.f, half.t1, half.t2
         # Well-balanced half points: A0 and f at i + 1/2 are the means of their two nodes, the same
         # average the Lax-Wendroff predictor takes of A. With the exact A0(x_{i+1/2}) a vessel at rest
         # gets a spurious half-step strain of (d ln A0)^2 / 8, e.g. 1.4 % and 50 mmHg on a P1 that
         # widens 40 % per cell, which drove it unstable; with the means, rest stays exactly at rest.
-        for si, seg in enumerate(segments):
+        for si, seg in enumerate(self.segments):
             o, n = off[si], seg.n
             A0h[o:o + n - 1] = 0.5 * (self.A0[o:o + n - 1] + self.A0[o + 1:o + n])
             self.fh[o:o + n - 1] = 0.5 * (self.f[o:o + n - 1] + self.f[o + 1:o + n])
         self.invA0h = 1.0 / A0h
         self.sqA0h = np.sqrt(A0h)
         # B(A) = bco (s^3 - 1) for the sqrt law, bco (s - 1) for Olufsen's (physics.wall.pressure_flux)
-        law_node = np.repeat(self.seg_law, nn)
+        law_node = np.repeat(self.seg_law, self.nn)
         div = np.where(law_node > 0, 3.0 * rho, rho)
         self.bco = self.f * self.A0 / div
         self.bcoh = self.fh * A0h / div
         if not np.all(np.isfinite(self.f)) or np.any(self.f <= 0):
             bad = int(np.argmax(~(self.f > 0)))
             raise InputError(f"the wall stiffness is not positive (f = {self.f[bad]:.4g} dyn/cm^2)",
-                             source=case.source, field=f"vessels[{self.vessel_name_of_node(bad)}].wall")
+                             source=self.case.source, field=f"vessels[{self.vessel_name_of_node(bad)}].wall")
 
-        # ---- junctions ------------------------------------------------------------------------
-        inc = case.network.incidence()  # node -> [(vessel, end)]
+    def _build_junctions(self, internal_junctions: list[list[int]]) -> None:
+        """The segment ends meeting at each network node, and the junction table (CSR: jptr, jend) of the
+        nodes where two or more ends meet plus the stenoses' internal two-end junctions, with each end's
+        lesion loss."""
+        vessels, segments, seg_of_vessel = self.case.network.vessels, self.segments, self.seg_of_vessel
         self.node_ends: dict[str, list[int]] = {}
-        for node, ends in inc.items():
-            seg_ends = []
-            for vi, e in ends:
-                sid = seg_of_vessel[vi][0] if e == 0 else seg_of_vessel[vi][-1]
-                seg_ends.append(2 * sid + e)
-            self.node_ends[node] = seg_ends
+        for node, ends in self.case.network.incidence().items():  # node -> [(vessel, end)]
+            self.node_ends[node] = [2 * (seg_of_vessel[vi][0] if e == 0 else seg_of_vessel[vi][-1]) + e
+                                    for vi, e in ends]
         junctions = [(n, es) for n, es in self.node_ends.items() if len(es) > 1]
         self.junction_names = [n for n, _ in junctions] + [
             f"{vessels[segments[j[0] // 2].vessel].name}@stenosis" for j in internal_junctions]
@@ -191,19 +211,21 @@ class Grid:
         self.jptr = np.zeros(len(all_j) + 1, dtype=np.int64)
         self.jptr[1:] = np.cumsum([len(es) for es in all_j])
         self.jend = np.array([e for es in all_j for e in es], dtype=np.int64)
+        nseg = len(segments)
         self.loss_a = np.zeros(2 * nseg)
         self.loss_b = np.zeros(2 * nseg)
         self.loss_c = np.zeros(2 * nseg)
-        for e, (a, b, c) in end_losses.items():
+        for e, (a, b, c) in self.end_losses.items():
             self.loss_a[e], self.loss_b[e], self.loss_c[e] = a, b, c
-        self.end_losses = end_losses
 
-        # ---- boundaries -----------------------------------------------------------------------
-        self.boundaries = list(case.boundaries)
+    def _build_boundaries(self) -> None:
+        """Each boundary's segment end, kernel code and parameter row (physics/boundary.py packs them)."""
+        blood = self.case.blood
+        self.boundaries = list(self.case.boundaries)
         self.bend = np.array([self.node_ends[b.node][0] for b in self.boundaries], dtype=np.int64)
         self.bcode = np.array([b.code for b in self.boundaries], dtype=np.int64)
         self.boundary_ctx = bc.BoundaryContext(rho_g_cm3=blood.density_g_cm3, mu_g_cm_s=blood.viscosity_g_cm_s,
-                                               period_s=case.period_s)
+                                               period_s=self.case.period_s)
         rows = [b.pack(self.boundary_ctx) for b in self.boundaries]
         # one table, each model's row as long as it needs (the kernel reads a row's own length from it)
         self.bpar = np.zeros((len(rows), max([len(r) for r in rows] + [1])))
@@ -211,8 +233,8 @@ class Grid:
             self.bpar[k, :len(r)] = r
         self.n_bstate = max([b.n_state(self.boundary_ctx) for b in self.boundaries] + [1])
 
-        # ---- probes ---------------------------------------------------------------------------
-        self.probes = self._make_probes(settings.probe_spacing_cm)
+    def _build_probes(self) -> None:
+        self.probes = self._make_probes(self.case.solver.probe_spacing_cm)
         self.probe_i = np.array([p.index for p in self.probes], dtype=np.int64)
         self.probe_w = np.array([p.weight for p in self.probes])
 
