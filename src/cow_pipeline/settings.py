@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields
 
+from .errors import InputError
 from .params import Param, parse_block
 
 SOLVER_SPEC = (
@@ -28,6 +29,9 @@ SOLVER_SPEC = (
           doc="initial state: 'steady' = mean-flow solution of the network with a linear periodic estimate "
               "of the Windkessel pressures; 'rest' = p = p0, q = 0"),
     Param(name="start_harmonics", unit="-", default=24, kind=int, doc="harmonics in the periodic start estimate"),
+    Param(name="slow_mode_correction", unit="-", default=True, kind=bool,
+          doc="after the first cycle from the steady start, add what the network's slow RC modes still had "
+              "to change (solver/slow_modes.py); false: let them decay by themselves"),
     Param(name="store_dt_s", unit="s", default=1.0e-3, check="positive",
           doc="sampling interval of stored waveforms and fields (rounded to divide the period; samples are "
               "interpolated between time steps; for the solver's own resolution use probe_sampling: step)"),
@@ -49,30 +53,35 @@ SOLVER_SPEC = (
 )
 
 
+_DEFAULT = {p.name: p.default for p in SOLVER_SPEC}
+
+
 @dataclass(frozen=True, kw_only=True)
 class SolverSettings:
-    dz_cm: float = 0.1
-    max_area_change_per_cell: float = 0.05
-    dt_s: float | None = None
-    cfl: float = 0.9
-    min_cycles: int = 2
-    max_cycles: int = 40
-    tol_p_mmHg: float = 0.1
-    tol_q_rel: float = 1.0e-3
-    start: str = "steady"
-    start_harmonics: int = 24
-    store_dt_s: float = 1.0e-3
-    probe_sampling: str = "store"
-    probe_spacing_cm: float = 1.0
-    junction_pressure: str = "total"
-    newton_tol_rel: float = 1.0e-10
-    newton_max_iter: int = 40
-    cfl_check_every: int = 50
+    """The solver's settings; each one's unit, default and meaning are in SOLVER_SPEC, their one home
+    (docs/parameters.md is printed from it)."""
+
+    dz_cm: float = _DEFAULT["dz_cm"]
+    max_area_change_per_cell: float = _DEFAULT["max_area_change_per_cell"]
+    dt_s: float | None = _DEFAULT["dt_s"]
+    cfl: float = _DEFAULT["cfl"]
+    min_cycles: int = _DEFAULT["min_cycles"]
+    max_cycles: int = _DEFAULT["max_cycles"]
+    tol_p_mmHg: float = _DEFAULT["tol_p_mmHg"]
+    tol_q_rel: float = _DEFAULT["tol_q_rel"]
+    start: str = _DEFAULT["start"]
+    start_harmonics: int = _DEFAULT["start_harmonics"]
+    slow_mode_correction: bool = _DEFAULT["slow_mode_correction"]
+    store_dt_s: float = _DEFAULT["store_dt_s"]
+    probe_sampling: str = _DEFAULT["probe_sampling"]
+    probe_spacing_cm: float = _DEFAULT["probe_spacing_cm"]
+    junction_pressure: str = _DEFAULT["junction_pressure"]
+    newton_tol_rel: float = _DEFAULT["newton_tol_rel"]
+    newton_max_iter: int = _DEFAULT["newton_max_iter"]
+    cfl_check_every: int = _DEFAULT["cfl_check_every"]
 
     @classmethod
     def from_dict(cls, d, *, source=None) -> "SolverSettings":
-        from .errors import InputError
-
         v = parse_block("solver", SOLVER_SPEC, d or {}, source=source)
         if v["dt_s"] is not None and not v["dt_s"] > 0:
             raise InputError("must be positive (s)", source=source, field="solver.dt_s")

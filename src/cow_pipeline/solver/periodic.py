@@ -13,7 +13,8 @@ from ..physics import wall as wall_law
 from ..units import MMHG_DYN_CM2
 from . import kernels
 from .grid import Grid
-from .start import initial_state, pressure_range
+from .slow_modes import correct_after_cycle, slow_modes
+from .start import initial_state, mean_state, pressure_range
 
 
 @dataclass
@@ -75,6 +76,8 @@ class Simulation:
         self.period_s = T
         A, Q, bstate, xprev = initial_state(g, from_rest=(s.start == "rest"), n_harmonics=s.start_harmonics)
         self.A_init, self.Q_init, self.bstate_init, self.xprev_init = A, Q, bstate, xprev
+        self.slow_modes = (slow_modes(g, *mean_state(g, s.start_harmonics))
+                           if s.start == "steady" and s.slow_mode_correction else None)
         dt_bound = min(g.max_stable_dt(A, Q), g.cycle_stable_dt(pressure_range(g, n_harmonics=s.start_harmonics)))
         self.dt_bound = dt_bound
         if s.dt_s is not None:
@@ -195,6 +198,8 @@ class Simulation:
                     converged = True
                     break
             prev_p, prev_qm = p.copy(), qm.copy()
+            if cycle == 1 and self.slow_modes is not None:
+                correct_after_cycle(g, self.slow_modes, self.A_init, self.bstate_init, A, Q, bstate, xprev)
         wall = time.perf_counter() - t0
         inflow = -sum(bqsum[k] for k, b in enumerate(g.boundaries) if bqsum[k] < 0)
         outflow = sum(bqsum[k] for k, b in enumerate(g.boundaries) if bqsum[k] > 0)

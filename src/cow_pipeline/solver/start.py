@@ -1,12 +1,14 @@
-"""Initial state: the network's steady (mean-flow) solution plus a linear periodic estimate.
+"""Initial state: the network's mean state plus the linear periodic response about it.
 
-The network is reduced to a lumped model: each vessel a resistance R_v = rho int K_R(A0)/A0^2 dx in
-series with an inertance L_v = rho int dx / A0 (vessel compliance neglected), stenoses as their
-Young-Tsai loss, outlets by their impedance Z(w). The mean flow (w = 0, nonlinear stenosis loss by
-Newton) and the first harmonics of the inflow (loss linearised about the mean) are solved on this
-graph; their sum at t = 0 gives the starting pressures and flows, and each outlet's state (the
-Windkessel capacitor pressure, a tree's relaxation terms) of the periodic state of the lumped model. Started this way, the slow Windkessel
-modes (R2 C up to ~18 s in the thesis's PComm) are nearly at their periodic state at once.
+The mean: the lumped network (each vessel a resistance R_v = rho int K_R(A)/A^2 dx at the area A of its
+mean pressure, found as a fixed point; stenoses as their Young-Tsai loss, by Newton; outlets by their
+resistance), in total pressures when the junctions conserve total pressure (a boundary's static pressure
+is then its node's less rho u^2 / 2). The oscillation: the first harmonics of the inflow on the
+transmission-line network linearised about that mean state (every grid cell with its own R', L' and
+compliance C' = A / (rho c(A)^2), stenoses linearised about the mean flow, outlets by Z(w)). Their sum at
+t = 0 gives the starting pressures and flows, and each outlet's state (the Windkessel capacitor pressure,
+a tree's relaxation terms) of that periodic solution; the slow modes it leaves are corrected after the
+first cycle (slow_modes.py). docs/solver.md has the cycles this takes on the benchmark networks.
 """
 
 from __future__ import annotations
@@ -17,53 +19,70 @@ import numpy as np
 
 from ..physics import wall as wall_law
 
+MEAN_ITERATIONS = 20  # fixed-point iterations of the mean solution (resistance at the mean area)
 
 
-def _vessel_lumped(grid):
-    """Per vessel: resistance, inertance and the stenosis coefficients (a, b, c) summed."""
+
+def _vessel_lumped(grid, p_mean=None):
+    """Per vessel: resistance, inertance, the stenosis coefficients (a, b, c) summed, and the areas at
+    x = 0 and x = L; at the area of the
+    mean pressure p_mean (per grid node) when given, else at A0. (A vessel at 240 mmHg, 1.8 times its
+    reference area, has a third of its reference resistance.)"""
     case = grid.case
     rho = grid.rho
     out = []
     for vi, v in enumerate(case.network.vessels):
         R = 0.0
         L = 0.0
+        ends = []
         for sid in grid.seg_of_vessel[vi]:
             o, n = grid.off[sid], grid.nn[sid]
-            A0 = grid.A0[o:o + n]
-            kr = grid.krc[sid] + grid.krs[sid] * np.sqrt(A0)
+            A = grid.A0[o:o + n]
+            if p_mean is not None:
+                A = wall_law.area_from_pressure_array(p_mean[o:o + n], A, grid.f[o:o + n], grid.seg_law[sid],
+                                                      grid.seg_p0[sid], min_stretch=0.2)
+            kr = grid.krc[sid] + grid.krs[sid] * np.sqrt(A)
             x = grid.x_node[o:o + n]
-            R += rho * np.trapezoid(kr / A0**2, x)
-            L += rho * np.trapezoid(1.0 / A0, x)
+            R += rho * np.trapezoid(kr / A**2, x)
+            L += rho * np.trapezoid(1.0 / A, x)
+            ends += [A[0], A[-1]]
         a = b = c = 0.0
         for sid in grid.seg_of_vessel[vi]:
             for e in (2 * sid, 2 * sid + 1):
                 la, lb, lc = grid.end_losses.get(e, (0.0, 0.0, 0.0))
                 a, b, c = a + la, b + lb, c + lc
-        out.append((R, L, a, b, c))
+        out.append((R, L, a, b, c, float(ends[0]), float(ends[-1])))
     return out
 
 
-def _node_condition(M, rhs, row, i, bnd, omega, ctx, source):
+def _node_condition(M, rhs, row, i, bnd, omega, ctx, source, kinetic=(0.0, 0.0)):
     """Make row `row` (which holds node i's balance: the net flow into it from its vessels) the node's
     condition: a junction keeps the balance = 0; a flow inlet adds its flow; a prescribed pressure fixes
-    P_i; an impedance outlet sets P_i = p_out + Z(omega) (net inflow) (p_out only in the mean)."""
+    P_i; an impedance outlet sets P_i = p_out + Z(omega) (net inflow) (p_out only in the mean).
+    `kinetic` = (k, x~): node pressures are total pressures, so a boundary's static pressure is
+    P_i - k x^2 (k = rho / (2 A_end^2), x the net inflow), linearised about x~ (mean solution only)."""
+    k, xt = kinetic
     role = bnd.role if bnd is not None else None
     if role == "flow":
         rhs[row] = -source
     elif role == "pressure":
-        M[row, :] = 0.0
+        M[row, :] *= -2.0 * k * xt
         M[row, i] = 1.0
-        rhs[row] = source
+        rhs[row] = source - k * xt * xt
     elif role == "impedance":
         R, p_out = bnd.mean_relation(ctx)
-        M[row, :] *= -(bnd.impedance(omega, ctx) if omega > 0 else R)
+        M[row, :] *= -(bnd.impedance(omega, ctx) if omega > 0 else R + 2.0 * k * xt)
         M[row, i] = 1.0
-        rhs[row] = p_out if omega == 0 else 0.0
+        rhs[row] = p_out - k * xt * xt if omega == 0 else 0.0
 
 
-def _solve_graph(case, ctx, lumped, omega, q_bar, sources, nonlinear):
+def _solve_graph(case, ctx, lumped, omega, q_bar, sources, nonlinear, total_pressure=False):
     """Solve the lumped graph at angular frequency omega. `sources`: node -> prescribed value
-    (flow into the network for flow inlets, pressure for pressure nodes). Returns (P nodes, q vessels)."""
+    (flow into the network for flow inlets, pressure for pressure nodes). Returns (P nodes, q vessels).
+    With `total_pressure` (the mean solution when junctions conserve p + rho u^2 / 2) the node
+    pressures are total pressures: along a vessel the total pressure falls by the friction and lesion
+    losses only (the steady momentum balance; the Bernoulli term is in the total pressure), and a
+    boundary's static pressure is its node's less rho u^2 / 2 at the vessel end."""
     nodes = case.network.nodes
     idx = {n: i for i, n in enumerate(nodes)}
     vessels = case.network.vessels
@@ -75,7 +94,7 @@ def _solve_graph(case, ctx, lumped, omega, q_bar, sources, nonlinear):
         M = np.zeros((nN + nV, nN + nV), dtype=dtype)
         rhs = np.zeros(nN + nV, dtype=dtype)
         for k, v in enumerate(vessels):
-            R, L, a, b, c = lumped[k]
+            R, L, a, b, c = lumped[k][:5]
             if omega == 0:
                 z = R + a + (2.0 * b * abs(q[k]) if nonlinear else 0.0)
                 rhs[k] = -(b * q[k] * abs(q[k])) if nonlinear else 0.0
@@ -91,7 +110,13 @@ def _solve_graph(case, ctx, lumped, omega, q_bar, sources, nonlinear):
                     M[row, nN + k] += 1.0
                 if v.from_node == n:
                     M[row, nN + k] -= 1.0
-            _node_condition(M, rhs, row, i, bmap.get(n), omega, ctx, sources.get(n, 0.0))
+            kinetic = (0.0, 0.0)
+            if total_pressure and omega == 0 and n in bmap:
+                (k, v), = [(k, v) for k, v in enumerate(vessels) if n in (v.from_node, v.to_node)][:1]
+                a_end = lumped[k][5] if v.from_node == n else lumped[k][6]
+                x_net = q[k] if v.to_node == n else -q[k]
+                kinetic = (0.5 * case.blood.density_g_cm3 / a_end**2, x_net)
+            _node_condition(M, rhs, row, i, bmap.get(n), omega, ctx, sources.get(n, 0.0), kinetic)
         x = np.linalg.solve(M, rhs)
         q_new = x[nN:].real if omega == 0 else q
         if omega > 0 or not nonlinear or np.max(np.abs(q_new - q)) <= 1e-12 * (1.0 + np.max(np.abs(q_new))):
@@ -100,14 +125,23 @@ def _solve_graph(case, ctx, lumped, omega, q_bar, sources, nonlinear):
     return x[:nN], x[nN:]
 
 
-def _segment_cells(grid, sid):
-    """Per-cell (length, R', L', C') of a segment, from its node values (cell midpoints)."""
+def _segment_cells(grid, sid, p_mean):
+    """Per-cell (length, R', L', C') of a segment, linearised about the mean state: at each cell midpoint
+    the area A of the mean pressure (p_mean per grid node), R' = rho K_R(A) / A^2, L' = rho / A and the
+    compliance C' = dA/dp = A / (rho c(A)^2) of physics/wall.py's c. (Linearised about A0 instead, a
+    vessel at 240 mmHg, stretched far from its reference, gets the wrong wave speed, and the start's waves
+    then take cycles to leave.)"""
     o, n = grid.off[sid], grid.nn[sid]
     A0 = 0.5 * (grid.A0[o:o + n - 1] + grid.A0[o + 1:o + n])
     f = 0.5 * (grid.f[o:o + n - 1] + grid.f[o + 1:o + n])
+    p = 0.5 * (p_mean[o:o + n - 1] + p_mean[o + 1:o + n])
+    law = np.full(n - 1, grid.seg_law[sid], dtype=np.int64)
+    A = wall_law.area_from_pressure_array(p, A0, f, law, grid.seg_p0[sid], min_stretch=0.2)
+    c = wall_law.wave_speed_array(np.ascontiguousarray(A), np.ascontiguousarray(A0), np.ascontiguousarray(f), law,
+                                  grid.rho)
     dx = np.diff(grid.x_node[o:o + n])
-    kr = grid.krc[sid] + grid.krs[sid] * np.sqrt(A0)
-    return dx, grid.rho * kr / A0**2, grid.rho / A0, 2.0 * A0 / f
+    kr = grid.krc[sid] + grid.krs[sid] * np.sqrt(A)
+    return dx, grid.rho * kr / A**2, grid.rho / A, A / (grid.rho * c**2)
 
 
 def _cell_matrices(cells, omega):
@@ -123,7 +157,7 @@ def _cell_matrices(cells, omega):
     return M
 
 
-def _vessel_chain(grid, vi, omega, q_mean):
+def _vessel_chain(grid, vi, omega, q_mean, p_mean):
     """[(matrix, node)] from the vessel's x = 0 to x = L: per segment its start loss, its cells and its end
     loss; `node` is the global grid node at the element's right end (None after an end loss, which ends at
     the junction). [P; Q] at the left of an element = matrix @ [P; Q] at its right (Q in the x direction)."""
@@ -136,12 +170,12 @@ def _vessel_chain(grid, vi, omega, q_mean):
             return np.array([[1.0, la + 2.0 * lb * abs(q_mean) + 1j * omega * lc], [0.0, 1.0]], dtype=complex)
 
         out.append((loss(2 * sid), o))
-        out += [(M, o + k + 1) for k, M in enumerate(_cell_matrices(_segment_cells(grid, sid), omega))]
+        out += [(M, o + k + 1) for k, M in enumerate(_cell_matrices(_segment_cells(grid, sid, p_mean), omega))]
         out.append((loss(2 * sid + 1), None))
     return out
 
 
-def _solve_lines(grid, ctx, omega, q_bar, sources):
+def _solve_lines(grid, ctx, omega, q_bar, p_mean, sources):
     """The transmission-line network at omega > 0: (P at nodes, Q into each vessel, chains, end states)."""
     case = grid.case
     nodes = case.network.nodes
@@ -151,7 +185,7 @@ def _solve_lines(grid, ctx, omega, q_bar, sources):
     bmap = {b.node: b for b in case.boundaries}
     chains, T = [], []
     for vi in range(nV):
-        chain = _vessel_chain(grid, vi, omega, q_bar[vi])
+        chain = _vessel_chain(grid, vi, omega, q_bar[vi], p_mean)
         M = np.eye(2, dtype=complex)
         for Mk, _ in chain:
             M = M @ Mk
@@ -184,38 +218,66 @@ def _solve_lines(grid, ctx, omega, q_bar, sources):
     return P, x[nN:][0::2], chains, ends
 
 
-def lumped_harmonics(grid, n_harmonics: int):
-    """The network's periodic solution: [(omega_n, P_n nodes, q_n into each vessel)], n = 0..N, with
-    p(t) = Re sum P_n exp(i omega_n t). n = 0 is the nonlinear mean-flow solution of the lumped network,
-    n >= 1 the transmission-line network's response; `node_harmonics` has p and q at every grid node.
-    Computed once per grid."""
-    key = ("harmonics", n_harmonics)
-    cached = getattr(grid, "_cache", {}).get(key)
-    if cached is not None:
-        return cached[0]
-    case = grid.case
-    T = case.period_s
-    ctx = grid.boundary_ctx
-    lumped = _vessel_lumped(grid)
-    prescribed = {b.node: b for b in case.boundaries if b.role != "impedance"}
-    harm = {n: b.waveform.harmonics(n_harmonics) for n, b in prescribed.items()}
-    P_bar, q_bar = _solve_graph(case, ctx, lumped, 0.0, None, {n: h[0].real for n, h in harm.items()}, True)
-    out = [(0.0, P_bar.real.astype(complex), q_bar.real.astype(complex))]
-    along = []
-    for n in range(1, n_harmonics + 1):
-        w = 2.0 * math.pi * n / T
-        Pn, qn, chains, ends = _solve_lines(grid, ctx, w, q_bar.real, {m: h[n] for m, h in harm.items()})
-        out.append((w, Pn, qn))
-        along.append((w, chains, ends))
-    grid._cache = {**getattr(grid, "_cache", {}), key: (out, along)}
+def _node_area(grid, p_mean) -> np.ndarray:
+    """The area at every grid node at the pressures p_mean (A0 when None)."""
+    if p_mean is None:
+        return grid.A0
+    law = np.repeat(grid.seg_law, grid.nn)
+    return wall_law.area_from_pressure_array(p_mean, grid.A0, grid.f, law, np.repeat(grid.seg_p0, grid.nn),
+                                             min_stretch=0.2)
+
+
+def mean_node_pressure(grid, P_nodes, q_vessels, area=None) -> np.ndarray:
+    """The mean static pressure at every grid node [dyn/cm^2] from the mean solution (network node
+    pressures, vessel flows): it falls linearly along each vessel between its ends, less the stenoses'
+    losses at the vessel's ends and interior cuts. With `area` (per grid node) the node pressures are
+    total pressures, and rho (q / A)^2 / 2 is taken off at each grid node."""
+    idx = {n: i for i, n in enumerate(grid.case.network.nodes)}
+    out = np.zeros(grid.n_nodes_total)
+    for vi, v in enumerate(grid.case.network.vessels):
+        qv = q_vessels[vi]
+        ids = grid.seg_of_vessel[vi]
+
+        def dp_of(e):
+            la, lb, _ = grid.end_losses.get(e, (0.0, 0.0, 0.0))
+            return la * qv + lb * qv * abs(qv)
+
+        p_start = P_nodes[idx[v.from_node]] - dp_of(2 * ids[0])
+        p_end = P_nodes[idx[v.to_node]] + dp_of(2 * ids[-1] + 1)
+        interior = [dp_of(2 * sid) for sid in ids[1:]]
+        frict = p_start - p_end - sum(interior)
+        drop_before = 0.0
+        for j, sid in enumerate(ids):
+            if j > 0:
+                drop_before += interior[j - 1]
+            o, n = grid.off[sid], grid.nn[sid]
+            out[o:o + n] = p_start - drop_before - frict * grid.x_node[o:o + n] / v.length_cm
+            if area is not None:
+                out[o:o + n] -= 0.5 * grid.rho * (qv / area[o:o + n]) ** 2
     return out
 
 
-def node_harmonics(grid, n_harmonics: int):
-    """[(omega_n, P at every grid node, Q at every grid node)] for n >= 1 (Q in each vessel's x direction),
-    walking each vessel's chain back from the state at its x = L end."""
-    lumped_harmonics(grid, n_harmonics)
-    _, along = grid._cache[("harmonics", n_harmonics)]
+def _mean_solution(grid, ctx, sources, total):
+    """(p_mean per grid node, P per network node, q per vessel) of the mean flow: the fixed point of the
+    lumped solve with each vessel's resistance at its mean area, which depends on the mean pressures (a
+    few iterations). With `total`, the node pressures are total pressures (_solve_graph)."""
+    case = grid.case
+    p_mean = q_bar = None
+    for _ in range(MEAN_ITERATIONS):
+        lumped = _vessel_lumped(grid, p_mean)
+        P_bar, q_bar = _solve_graph(case, ctx, lumped, 0.0, q_bar, sources, True, total_pressure=total)
+        P_bar, q_bar = P_bar.real, q_bar.real
+        p_new = mean_node_pressure(grid, P_bar, q_bar, _node_area(grid, p_mean) if total else None)
+        done = p_mean is not None and np.max(np.abs(p_new - p_mean)) <= 1e-6 * (1.0 + np.max(np.abs(p_new)))
+        p_mean = p_new
+        if done:
+            break
+    return p_mean, P_bar, q_bar
+
+
+def _walk_chains(grid, along):
+    """[(omega_n, P at every grid node, Q at every grid node)] from the line solutions, walking each
+    vessel's chain back from the state at its x = L end."""
     out = []
     NT = grid.n_nodes_total
     for w, chains, ends in along:
@@ -229,6 +291,49 @@ def node_harmonics(grid, n_harmonics: int):
                 state = M @ state
         out.append((w, P, Q))
     return out
+
+
+def lumped_harmonics(grid, n_harmonics: int):
+    """The network's periodic solution: [(omega_n, P_n nodes, q_n into each vessel)], n = 0..N, with
+    p(t) = Re sum P_n exp(i omega_n t). n = 0 is the nonlinear mean-flow solution of the lumped network,
+    n >= 1 the transmission-line network's response; `node_harmonics` has p and q at every grid node.
+    Computed once per grid."""
+    key = ("harmonics", n_harmonics)
+    cached = getattr(grid, "_cache", {}).get(key)
+    if cached is not None:
+        return cached[0]
+    case = grid.case
+    T = case.period_s
+    ctx = grid.boundary_ctx
+    prescribed = {b.node: b for b in case.boundaries if b.role != "impedance"}
+    harm = {n: b.waveform.harmonics(n_harmonics) for n, b in prescribed.items()}
+    # the mean flow, then its harmonics on the transmission lines linearised about it
+    p_mean, P_bar, q_bar = _mean_solution(grid, ctx, {n: h[0].real for n, h in harm.items()},
+                                          case.solver.junction_pressure == "total")
+    out = [(0.0, P_bar.astype(complex), q_bar.astype(complex))]
+    along = []
+    for n in range(1, n_harmonics + 1):
+        w = 2.0 * math.pi * n / T
+        Pn, qn, chains, ends = _solve_lines(grid, ctx, w, q_bar, p_mean, {m: h[n] for m, h in harm.items()})
+        out.append((w, Pn, qn))
+        along.append((w, chains, ends))
+    grid._cache = {**getattr(grid, "_cache", {}), key: (out, along), ("mean", n_harmonics): p_mean}
+    return out
+
+
+def mean_state(grid, n_harmonics: int) -> tuple[np.ndarray, np.ndarray]:
+    """The mean state the start linearises about: the mean flow of each vessel [ml/s] and the mean
+    pressure at every grid node [dyn/cm^2]."""
+    _, _, q_mean = lumped_harmonics(grid, n_harmonics)[0]
+    return q_mean.real, grid._cache[("mean", n_harmonics)]
+
+
+def node_harmonics(grid, n_harmonics: int):
+    """[(omega_n, P at every grid node, Q at every grid node)] for n >= 1 (Q in each vessel's x direction),
+    walking each vessel's chain back from the state at its x = L end."""
+    lumped_harmonics(grid, n_harmonics)
+    _, along = grid._cache[("harmonics", n_harmonics)]
+    return _walk_chains(grid, along)
 
 
 def pressure_range(grid, *, n_harmonics: int, n_samples: int = 128):
@@ -269,42 +374,29 @@ def initial_state(grid, *, from_rest: bool, n_harmonics: int):
     harmonics = lumped_harmonics(grid, n_harmonics)
     _, P_mean, q_mean = harmonics[0]
     P0, q0 = P_mean.real, q_mean.real
+    _, p_bar = mean_state(grid, n_harmonics)
     omegas, outflow = [], {k: [] for k in range(len(grid.boundaries))}
     for w, Pn, qn in harmonics:
         omegas.append(w)
         for k, bnd in enumerate(grid.boundaries):
-            if bnd.role == "impedance":  # the outflow's harmonic from the node pressure's
-                P = Pn[idx[bnd.node]]
+            if bnd.role == "impedance":  # the outflow's harmonic from the pressure's (mean: the static one)
                 R, p_out = bnd.mean_relation(ctx)
-                outflow[k].append((P.real - p_out) / R if w == 0.0 else P / bnd.impedance(w, ctx))
+                outflow[k].append((p_bar[grid.end_node_index(grid.bend[k])] - p_out) / R if w == 0.0
+                                  else Pn[idx[bnd.node]] / bnd.impedance(w, ctx))
     # the oscillating part at every grid node, from the transmission lines
     p_osc = np.zeros(grid.n_nodes_total)
     q_osc = np.zeros(grid.n_nodes_total)
     for w, Pn, Qn in node_harmonics(grid, n_harmonics):
         p_osc += Pn.real
         q_osc += Qn.real
-    # the mean part: pressure falls linearly along each vessel between its end pressures
+    # the mean part (mean_state) plus the oscillating part
     for vi, v in enumerate(vessels):
-        qv = q0[vi]
-        p_from, p_to = P0[idx[v.from_node]], P0[idx[v.to_node]]
-        ids = grid.seg_of_vessel[vi]
-        # losses at the vessel ends and at interior cuts
-        loss = lambda e: grid.end_losses.get(e, (0.0, 0.0, 0.0))  # noqa: E731
-        dp_of = lambda e: loss(e)[0] * qv + loss(e)[1] * qv * abs(qv)  # noqa: E731
-        p_start = p_from - dp_of(2 * ids[0])
-        p_end = p_to + dp_of(2 * ids[-1] + 1)
-        interior = [dp_of(2 * sid) for sid in ids[1:]]
-        frict = p_start - p_end - sum(interior)
-        drop_before = 0.0
-        for j, sid in enumerate(ids):
-            if j > 0:
-                drop_before += interior[j - 1]
+        for sid in grid.seg_of_vessel[vi]:
             o, n = grid.off[sid], grid.nn[sid]
-            x = grid.x_node[o:o + n]
-            p = p_start - drop_before - frict * x / v.length_cm + p_osc[o:o + n]
+            p = p_bar[o:o + n] + p_osc[o:o + n]
             A[o:o + n] = wall_law.area_from_pressure_array(p, grid.A0[o:o + n], grid.f[o:o + n], grid.seg_law[sid],
                                                            p0[o:o + n], min_stretch=0.2)
-            Q[o:o + n] = qv + q_osc[o:o + n]
+            Q[o:o + n] = q0[vi] + q_osc[o:o + n]
             xprev[2 * sid] = -Q[o]
             xprev[2 * sid + 1] = Q[o + n - 1]
     for k, bnd in enumerate(grid.boundaries):
