@@ -31,7 +31,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
 from ..physics import wall as wall_law
 
@@ -167,7 +166,10 @@ def slow_modes(grid, q_mean, p_mean) -> SlowModes | None:
         G[r, r] += 1.0 / Rm
     if not np.all(C > 0):
         return None
-    mu, V = scipy.linalg.eigh(G, np.diag(C))
+    # G v = mu C v with C diagonal: the symmetric C^-1/2 G C^-1/2 u = mu u, v = C^-1/2 u (v' C v = 1)
+    scale = 1.0 / np.sqrt(C)
+    mu, U = np.linalg.eigh(scale[:, None] * G * scale[None, :])
+    V = scale[:, None] * U
     mu = np.maximum(mu, 0.0)
     lam = np.exp(-mu * case.period_s)
     keep = lam > MIN_LAMBDA

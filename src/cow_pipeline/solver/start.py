@@ -157,7 +157,7 @@ def _cell_matrices(cells, omega):
     return M
 
 
-def _vessel_chain(grid, vi, omega, q_mean, p_mean):
+def _vessel_chain(grid, vi, omega, q_mean, cells):
     """[(matrix, node)] from the vessel's x = 0 to x = L: per segment its start loss, its cells and its end
     loss; `node` is the global grid node at the element's right end (None after an end loss, which ends at
     the junction). [P; Q] at the left of an element = matrix @ [P; Q] at its right (Q in the x direction)."""
@@ -170,12 +170,12 @@ def _vessel_chain(grid, vi, omega, q_mean, p_mean):
             return np.array([[1.0, la + 2.0 * lb * abs(q_mean) + 1j * omega * lc], [0.0, 1.0]], dtype=complex)
 
         out.append((loss(2 * sid), o))
-        out += [(M, o + k + 1) for k, M in enumerate(_cell_matrices(_segment_cells(grid, sid, p_mean), omega))]
+        out += [(M, o + k + 1) for k, M in enumerate(_cell_matrices(cells[sid], omega))]
         out.append((loss(2 * sid + 1), None))
     return out
 
 
-def _solve_lines(grid, ctx, omega, q_bar, p_mean, sources):
+def _solve_lines(grid, ctx, omega, q_bar, cells, sources):
     """The transmission-line network at omega > 0: (P at nodes, Q into each vessel, chains, end states)."""
     case = grid.case
     nodes = case.network.nodes
@@ -185,7 +185,7 @@ def _solve_lines(grid, ctx, omega, q_bar, p_mean, sources):
     bmap = {b.node: b for b in case.boundaries}
     chains, T = [], []
     for vi in range(nV):
-        chain = _vessel_chain(grid, vi, omega, q_bar[vi], p_mean)
+        chain = _vessel_chain(grid, vi, omega, q_bar[vi], cells)
         M = np.eye(2, dtype=complex)
         for Mk, _ in chain:
             M = M @ Mk
@@ -311,10 +311,11 @@ def lumped_harmonics(grid, n_harmonics: int):
     p_mean, P_bar, q_bar = _mean_solution(grid, ctx, {n: h[0].real for n, h in harm.items()},
                                           case.solver.junction_pressure == "total")
     out = [(0.0, P_bar.astype(complex), q_bar.astype(complex))]
+    cells = [_segment_cells(grid, sid, p_mean) for sid in range(len(grid.segments))]  # the same at every omega
     along = []
     for n in range(1, n_harmonics + 1):
         w = 2.0 * math.pi * n / T
-        Pn, qn, chains, ends = _solve_lines(grid, ctx, w, q_bar, p_mean, {m: h[n] for m, h in harm.items()})
+        Pn, qn, chains, ends = _solve_lines(grid, ctx, w, q_bar, cells, {m: h[n] for m, h in harm.items()})
         out.append((w, Pn, qn))
         along.append((w, chains, ends))
     grid._cache = {**getattr(grid, "_cache", {}), key: (out, along), ("mean", n_harmonics): p_mean}
