@@ -8,7 +8,8 @@ encoded in INSIGNEO/openBF, copied to tests/data/openbf (README there).
 Both run as the files ask (openBF's Ccfl = 0.9 -> solver.cfl; the time step then follows the solver's
 CFL bound over the cycle's expected pressures).
 
-Timings here (one core): circle of Willis to its periodic state, 8 cycles, about 7 s; ADAN56, 2 cycles,
+Timings here (one core): circle of Willis to its periodic state at the file's resolution, 3 cycles (8 before the
+periodic start of issue 7), a few seconds; ADAN56, 2 cycles,
 about 3 s including set-up. Neither needs the `slow` mark.
 """
 
