@@ -68,7 +68,8 @@ def make_figures(patient_results: Path, records, metrics, fig_dir: Path) -> list
                              else "."), figures.scenario_overlays(shown, fig_dir / "overlays.png")))
     out.append(Figure("wia", "Separated wave intensity",
                       "FCW, FEW (forward, positive) and BCW, BEW (backward, negative) at each vessel's midpoint, "
-                      "one column per scenario (thesis figures 6.4-6.12).",
+                      "one row per vessel with the scenarios side by side along it on one intensity scale "
+                      "(thesis figures 6.4-6.12).",
                       figures.wave_intensity_grid(shown, fig_dir / "wave_intensity.png")))
     if any(b.kind == "structured_tree" for r in shown for b in r.case.boundaries):
         out.append(Figure("impedance", "Outlet impedance",

@@ -3,7 +3,7 @@
 Started from the linear periodic state (start.py), what is left of the transient after one cycle is
 almost entirely the slowest mode of the network's compliance discharging through its resistances: on the
 Alastruey circle of Willis every outlet's capacitor state changes by the same factor, 0.447 per cycle,
-from the second cycle on, and so does the network's volume (benchmarks/solver_speed.py). The linear
+from the third cycle on, and so does the network's volume (tests/accuracy/test_slow_modes.py). The linear
 start cannot remove it: it is driven by the nonlinear mean shift (the mean of p(A), convection, the
 junctions' total pressure), which the linear network does not have.
 
@@ -15,15 +15,17 @@ with P the pressures of the network nodes, of points along each vessel (a vessel
 about PIECE_CM, at most MAX_PIECES: a long vessel's slow mode is not linear along it) and of every
 relaxation element of an impedance outlet (the Windkessel capacitor: C = tau / R). Each piece holds the
 compliance int A / (rho c(A)^2) dx at the mean state (half at each of its points) and the resistance
-rho int K_R(A) / A^2 dx plus the linear part (a + 2 b |q|) of a stenosis loss inside it; R_inf joins an
-outlet node to its elements in series, 1 / R_m is across each element. Flow inlets add nothing;
-prescribed-pressure nodes hold P = 0.
+rho int K_R(A) / A^2 dx plus the linear part (a + 2 b |q|) of a stenosis loss inside it. An outlet's
+elements slower than FAST_ELEMENT x T are capacitors (1 / R_m across each); the faster ones follow their
+flow (y = R_m x) and add R_m to the series resistance R_inf that joins the outlet node to the slow ones.
+Flow inlets add nothing; prescribed-pressure nodes hold P = 0.
 G v = mu C v (symmetric, C > 0) gives modes v_j, C-orthonormal, decaying by lambda_j = exp(-mu_j T) a
-cycle. If the first cycle changed the stored volumes by dV (vessels: int dA dx, half to each end node;
+cycle. If the first cycle changed the stored volumes by dV (vessels: dA dx to the nearest point;
 elements: C dy), mode j holds a_j = v_j' dV of that change and, decaying geometrically, still has
 a_j lambda_j / (1 - lambda_j) to go; that remainder is added to the state once, after the first cycle
 (pressures along each vessel shifted linearly between its points' shifts, flows by the pieces' and the
-points' currents, the elements' states y shifted). Modes faster than `MIN_LAMBDA` a cycle are left alone: they are gone by the next cycle anyway.
+points' currents, the elements' states y shifted). Modes faster than `MIN_LAMBDA` a cycle are left alone:
+they are gone by the next cycle anyway.
 """
 
 from __future__ import annotations
