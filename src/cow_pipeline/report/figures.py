@@ -149,7 +149,7 @@ def pressure_flow_positions(rec, path: Path) -> Path:
     for ax in axes[-1]:
         ax.set_xlabel("t [s] (last cycle)")
     # one legend for the figure: a legend per row costs more to lay out than the row's lines
-    handles, labels = axes[0, 0].get_legend_handles_labels()
+    handles, _ = axes[0, 0].get_legend_handles_labels()
     fig.legend(handles, ["inlet (x = 0)", "midpoint (probe nearest L/2)", "outlet (x = L)"], loc="upper right",
                ncol=3, fontsize=7.5, frameon=False, bbox_to_anchor=(1 - 0.25 / fig.get_figwidth(),
                                                                    1 - 0.35 / fig.get_figheight()))
@@ -214,9 +214,8 @@ def wave_intensity_grid(records, path: Path) -> Path:
         ax.tick_params(labelsize=7)
     local = [v for v in MaxNLocator(nbins=3, steps=[1, 2, 2.5, 5, 10]).tick_values(0.0, period)
              if -1e-9 <= v <= period * (1 + 1e-9)]
-    ticks = [o + v for o in offsets for v in local]
-    for ax in axes:
-        ax.set_xticks(ticks, [f"{v:g}" for _ in offsets for v in local] if ax is axes[-1] else [])
+    # the axes share x: these ticks stand on every row, their labels only on the last
+    axes[-1].set_xticks([o + v for o in offsets for v in local], [f"{v:g}" for _ in offsets for v in local])
     for j, rec in enumerate(records):
         axes[0].text(offsets[j] + 0.5 * period, 1.02, rec.scenario, transform=axes[0].get_xaxis_transform(),
                      ha="center", va="bottom", fontsize=8)

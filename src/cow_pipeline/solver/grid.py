@@ -301,10 +301,20 @@ class Grid:
             dts.append(self.max_stable_dt(A, Q))
         return min(dts)
 
+    def area_at(self, p: np.ndarray) -> np.ndarray:
+        """The area at every node at pressures p (one per node) [cm^2]: physics/wall.py's tube law, its
+        stretch floored at 0.2 as for the start's estimates."""
+        return wall_law.area_from_pressure_array(p, self.A0, self.f, np.repeat(self.seg_law, self.nn),
+                                                 np.repeat(self.seg_p0, self.nn), min_stretch=0.2)
+
+    def wave_speed_at(self, A: np.ndarray) -> np.ndarray:
+        """c(A) at every node [cm/s] (physics/wall.py)."""
+        law = np.repeat(self.seg_law, self.nn).astype(np.int64)
+        return wall_law.wave_speed_array(np.ascontiguousarray(A, dtype=float), self.A0, self.f, law, self.rho)
+
     def max_stable_dt(self, A: np.ndarray, Q: np.ndarray) -> float:
         """The CFL bound (2.22) for the state (A, Q)."""
-        law = np.repeat(self.seg_law, self.nn).astype(np.int64)
-        c = wall_law.wave_speed_array(np.ascontiguousarray(A, dtype=float), self.A0, self.f, law, self.rho)
+        c = self.wave_speed_at(A)
         lam = np.abs(Q / A) + c
         dx = np.repeat(self.dx, self.nn)
         return float(np.min(dx / lam))

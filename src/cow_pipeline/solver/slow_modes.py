@@ -82,11 +82,8 @@ def _pieces(grid, vi, q_mean, p_mean, state_of, next_row) -> tuple[VesselPieces,
     v = grid.case.network.vessels[vi]
     idx, x = _vessel_nodes(grid, vi)
     seg = np.repeat(np.arange(len(grid.segments)), grid.nn)[idx]
-    law = grid.seg_law[seg]
-    A0, f = grid.A0[idx], grid.f[idx]
-    A = wall_law.area_from_pressure_array(p_mean[idx], A0, f, law, grid.seg_p0[seg], min_stretch=0.2)
-    c = wall_law.wave_speed_array(np.ascontiguousarray(A), np.ascontiguousarray(A0), np.ascontiguousarray(f),
-                                  np.ascontiguousarray(law), grid.rho)
+    A_all = grid.area_at(p_mean)
+    A, c = A_all[idx], grid.wave_speed_at(A_all)[idx]
     kr = grid.krc[seg] + grid.krs[seg] * np.sqrt(A)
     K = int(min(MAX_PIECES, max(1, round(v.length_cm / PIECE_CM))))
     xs = np.linspace(0.0, v.length_cm, K + 1)

@@ -22,12 +22,10 @@ from ..physics import wall as wall_law
 MEAN_ITERATIONS = 20  # fixed-point iterations of the mean solution (resistance at the mean area)
 
 
-
-def _vessel_lumped(grid, p_mean=None):
+def _vessel_lumped(grid, area):
     """Per vessel: resistance, inertance, the stenosis coefficients (a, b, c) summed, and the areas at
-    x = 0 and x = L; at the area of the
-    mean pressure p_mean (per grid node) when given, else at A0. (A vessel at 240 mmHg, 1.8 times its
-    reference area, has a third of its reference resistance.)"""
+    x = 0 and x = L, at the given area of every grid node (the mean state's, or A0). (A vessel at
+    240 mmHg, 1.8 times its reference area, has a third of its reference resistance.)"""
     case = grid.case
     rho = grid.rho
     out = []
@@ -37,10 +35,7 @@ def _vessel_lumped(grid, p_mean=None):
         ends = []
         for sid in grid.seg_of_vessel[vi]:
             o, n = grid.off[sid], grid.nn[sid]
-            A = grid.A0[o:o + n]
-            if p_mean is not None:
-                A = wall_law.area_from_pressure_array(p_mean[o:o + n], A, grid.f[o:o + n], grid.seg_law[sid],
-                                                      grid.seg_p0[sid], min_stretch=0.2)
+            A = area[o:o + n]
             kr = grid.krc[sid] + grid.krs[sid] * np.sqrt(A)
             x = grid.x_node[o:o + n]
             R += rho * np.trapezoid(kr / A**2, x)
@@ -89,6 +84,13 @@ def _solve_graph(case, ctx, lumped, omega, q_bar, sources, nonlinear, total_pres
     nN, nV = len(nodes), len(vessels)
     dtype = complex if omega > 0 else float
     bmap = {b.node: b for b in case.boundaries}
+    # a boundary node's one vessel end: (vessel, its area there, +1 if the vessel flows into the node)
+    boundary_end = {}
+    for k, v in enumerate(vessels):
+        if v.to_node in bmap:
+            boundary_end[v.to_node] = (k, lumped[k][6], 1.0)
+        if v.from_node in bmap:
+            boundary_end[v.from_node] = (k, lumped[k][5], -1.0)
     q = np.array(q_bar, dtype=float) if q_bar is not None else np.zeros(nV)
     for _ in range(100):
         M = np.zeros((nN + nV, nN + nV), dtype=dtype)
@@ -111,11 +113,9 @@ def _solve_graph(case, ctx, lumped, omega, q_bar, sources, nonlinear, total_pres
                 if v.from_node == n:
                     M[row, nN + k] -= 1.0
             kinetic = (0.0, 0.0)
-            if total_pressure and omega == 0 and n in bmap:
-                (k, v), = [(k, v) for k, v in enumerate(vessels) if n in (v.from_node, v.to_node)][:1]
-                a_end = lumped[k][5] if v.from_node == n else lumped[k][6]
-                x_net = q[k] if v.to_node == n else -q[k]
-                kinetic = (0.5 * case.blood.density_g_cm3 / a_end**2, x_net)
+            if total_pressure and omega == 0 and n in boundary_end:
+                kv, a_end, sign = boundary_end[n]
+                kinetic = (0.5 * case.blood.density_g_cm3 / a_end**2, sign * q[kv])
             _node_condition(M, rhs, row, i, bmap.get(n), omega, ctx, sources.get(n, 0.0), kinetic)
         x = np.linalg.solve(M, rhs)
         q_new = x[nN:].real if omega == 0 else q
@@ -163,7 +163,7 @@ def _vessel_chain(grid, vi, omega, q_mean, cells):
     the junction). [P; Q] at the left of an element = matrix @ [P; Q] at its right (Q in the x direction)."""
     out = []
     for sid in grid.seg_of_vessel[vi]:
-        o, n = grid.off[sid], grid.nn[sid]
+        o = grid.off[sid]
 
         def loss(e):
             la, lb, lc = grid.end_losses.get(e, (0.0, 0.0, 0.0))
@@ -218,15 +218,6 @@ def _solve_lines(grid, ctx, omega, q_bar, cells, sources):
     return P, x[nN:][0::2], chains, ends
 
 
-def _node_area(grid, p_mean) -> np.ndarray:
-    """The area at every grid node at the pressures p_mean (A0 when None)."""
-    if p_mean is None:
-        return grid.A0
-    law = np.repeat(grid.seg_law, grid.nn)
-    return wall_law.area_from_pressure_array(p_mean, grid.A0, grid.f, law, np.repeat(grid.seg_p0, grid.nn),
-                                             min_stretch=0.2)
-
-
 def mean_node_pressure(grid, P_nodes, q_vessels, area=None) -> np.ndarray:
     """The mean static pressure at every grid node [dyn/cm^2] from the mean solution (network node
     pressures, vessel flows): it falls linearly along each vessel between its ends, less the stenoses'
@@ -263,13 +254,15 @@ def _mean_solution(grid, ctx, sources, total):
     few iterations). With `total`, the node pressures are total pressures (_solve_graph)."""
     case = grid.case
     p_mean = q_bar = None
+    area = grid.A0
     for _ in range(MEAN_ITERATIONS):
-        lumped = _vessel_lumped(grid, p_mean)
+        lumped = _vessel_lumped(grid, area)
         P_bar, q_bar = _solve_graph(case, ctx, lumped, 0.0, q_bar, sources, True, total_pressure=total)
         P_bar, q_bar = P_bar.real, q_bar.real
-        p_new = mean_node_pressure(grid, P_bar, q_bar, _node_area(grid, p_mean) if total else None)
+        p_new = mean_node_pressure(grid, P_bar, q_bar, area if total else None)
         done = p_mean is not None and np.max(np.abs(p_new - p_mean)) <= 1e-6 * (1.0 + np.max(np.abs(p_new)))
         p_mean = p_new
+        area = grid.area_at(p_mean)
         if done:
             break
     return p_mean, P_bar, q_bar
@@ -366,16 +359,13 @@ def initial_state(grid, *, from_rest: bool, n_harmonics: int):
     Q = np.zeros(grid.n_nodes_total)
     bstate = np.zeros((len(grid.boundaries), grid.n_bstate))
     xprev = np.zeros(2 * len(grid.segments))
-    p0 = np.repeat(grid.seg_p0, grid.nn)
     if from_rest:  # p = p0, q = 0 (A = A0); outlet states at rest (Windkessel capacitors at p_out)
         return A, Q, bstate, xprev
 
     # every quantity at t = 0 is the sum of its harmonics' real parts
     ctx = grid.boundary_ctx
     harmonics = lumped_harmonics(grid, n_harmonics)
-    _, P_mean, q_mean = harmonics[0]
-    P0, q0 = P_mean.real, q_mean.real
-    _, p_bar = mean_state(grid, n_harmonics)
+    q0, p_bar = mean_state(grid, n_harmonics)
     omegas, outflow = [], {k: [] for k in range(len(grid.boundaries))}
     for w, Pn, qn in harmonics:
         omegas.append(w)
@@ -391,12 +381,10 @@ def initial_state(grid, *, from_rest: bool, n_harmonics: int):
         p_osc += Pn.real
         q_osc += Qn.real
     # the mean part (mean_state) plus the oscillating part
+    A = grid.area_at(p_bar + p_osc)
     for vi, v in enumerate(vessels):
         for sid in grid.seg_of_vessel[vi]:
             o, n = grid.off[sid], grid.nn[sid]
-            p = p_bar[o:o + n] + p_osc[o:o + n]
-            A[o:o + n] = wall_law.area_from_pressure_array(p, grid.A0[o:o + n], grid.f[o:o + n], grid.seg_law[sid],
-                                                           p0[o:o + n], min_stretch=0.2)
             Q[o:o + n] = q0[vi] + q_osc[o:o + n]
             xprev[2 * sid] = -Q[o]
             xprev[2 * sid + 1] = Q[o + n - 1]
