@@ -222,9 +222,10 @@ def wave_intensity_grid(records, path: Path) -> Path:
     axes[-1].set_xlabel("t [s] within each scenario's last cycle")
     handles, labels = axes[0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=7.5, frameon=False)
-    fig.suptitle("Separated wave intensity at the vessel midpoints (forward dI+ > 0, backward dI- < 0), "
+    # two lines: on a two-scenario patient the figure is only 8 inches wide
+    fig.suptitle("Separated wave intensity at the vessel midpoints (forward dI+ > 0, backward dI- < 0)\n"
                  f"sampled every {records[0].sample_dt_s * 1e3:.3g} ms; scenarios side by side", fontsize=9,
-                 y=1 - 0.3 / fig.get_figheight())
+                 y=1 - 0.15 / fig.get_figheight())
     return _save(fig, path)
 
 
