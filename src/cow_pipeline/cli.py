@@ -165,7 +165,7 @@ def cmd_analyse(args) -> int:
                          source=str(args.sim_dirs[names.index(dup[0])]))
     write_analysis(Path(args.out), analyse_patient(records))
     print(f"analysed {len(records)} scenario(s): {', '.join(names)}; wrote {args.out}/metrics.csv, sweep.csv "
-          "and <scenario>/wia.csv")
+          "and <scenario>/{wia,wia_series}.csv")
     return 0
 
 
@@ -228,7 +228,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.set_defaults(func=cmd_geometry)
     a = sub.add_parser("analyse", help="wave intensity, metrics and sweep tables of simulation results")
     a.add_argument("sim_dirs", nargs="+", metavar="SIM_DIR", help="result folders sim/<scenario>/ of one patient")
-    a.add_argument("--out", required=True, help="output folder (metrics.csv, sweep.csv, <scenario>/wia.csv)")
+    a.add_argument("--out", required=True, help="output folder (metrics.csv, sweep.csv, <scenario>/{wia,wia_series}.csv)")
     a.set_defaults(func=cmd_analyse)
     r = sub.add_parser("report", help="a patient's self-contained report.html")
     r.add_argument("patient_results", help="results/<patient>/ (with sim/ and, if run, analysis/ and geometry/)")

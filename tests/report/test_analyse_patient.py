@@ -67,6 +67,31 @@ def test_wia_table_has_every_probe_and_wave(results_root):
     assert np.allclose(w["sample_dt_s"], rec.dt_s)
 
 
+def test_wia_series_is_the_net_intensity_of_the_probe_data(results_root):
+    """At each kept interval the four waves' dI/dt^2 add up to (dP/dt)(dU/dt), computed here from the
+    midpoint probe's own p, q and A; each interval is one forward and one backward wave; the series' peaks
+    are no larger than wia.csv's (every k-th interval kept) and reach them within the decimation."""
+    rec = read_simulation(results_root / PATIENT.name / "sim" / "mca_stenosis_00")
+    series = pd.read_csv(results_root / PATIENT.name / "analysis" / "mca_stenosis_00" / "wia_series.csv")
+    peaks = pd.read_csv(results_root / PATIENT.name / "analysis" / "mca_stenosis_00" / "wia.csv")
+    assert set(series["vessel"]) == {"ICA", "MCA", "ACA"}
+    for name, g in series.groupby("vessel"):
+        k = rec.midpoint(name)
+        p, u = rec.p_dyn_cm2[k], rec.q_ml_s[k] / rec.a_cm2[k]
+        i = np.rint(g["t_s"].to_numpy() / rec.sample_dt_s - 0.5).astype(int)  # interval index
+        assert 1 < len(g) <= 2000 and np.all(np.diff(i) > 0)
+        net = (p[i + 1] - p[i]) * (u[i + 1] - u[i]) / rec.sample_dt_s**2 * 1e-3  # W/m^2/s^2
+        cols = [f"{w}_W_m2_s2" for w in ("FCW", "FEW", "BCW", "BEW")]
+        np.testing.assert_allclose(g[cols].sum(axis=1), net, rtol=1e-4, atol=1e-5 * np.abs(net).max())
+        assert ((g[cols[:2]] != 0).sum(axis=1) <= 1).all() and ((g[cols[2:]] != 0).sum(axis=1) <= 1).all()
+        assert (g[cols[:2]] >= 0).all().all() and (g[cols[2:]] <= 0).all().all()
+        mid = peaks[(peaks["vessel"] == name) & (peaks["position"] == "mid")].set_index("wave")
+        for w, c in zip(("FCW", "FEW", "BCW", "BEW"), cols):
+            top = np.abs(mid.loc[w, "peak_W_m2_s2"])
+            assert np.abs(g[c]).max() <= top * (1 + 1e-5)
+            assert np.abs(g[c]).max() >= 0.5 * top  # a peak spans many solver steps
+
+
 def test_report_is_self_contained_and_states_its_inputs(results_root):
     html = (results_root / PATIENT.name / "report.html").read_text()
     assert len(html) < 5e6

@@ -1,4 +1,4 @@
-# analyse: a patient's simulation results -> analysis/ (metrics.csv, sweep.csv, <scenario>/wia.csv).
+# analyse: a patient's simulation results -> analysis/ (metrics.csv, sweep.csv, <scenario>/{wia.csv, wia_series.csv}).
 # The folder is one output, written whole (atomically) by `cow-pipeline analyse`.
 
 

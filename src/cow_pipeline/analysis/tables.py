@@ -6,6 +6,9 @@
 * `sweep`: one row per scenario, vessel and metric: the metric against the swept area reduction (per
   sweep and variant: the sweep's other axis values), with its change relative to the control scenario
   (the hand-written scenario with the least area reduction).
+* `wia_series[scenario]`: one row per vessel midpoint and sampling interval of the last cycle: the separated
+  dI/dt^2 of each wave [W/m^2/s^2] (zero where the interval belongs to another wave). What the report's
+  wave-intensity figure draws, so that a user can redraw it and the report does no physics.
 """
 
 from __future__ import annotations
@@ -20,6 +23,9 @@ from .metrics import METRICS, scenario_metrics
 from .wave_intensity import WAVES, site_wave_intensity, wave_summary
 
 SWEEP_METRICS = tuple(m.name for m in METRICS if not m.name.startswith("stenosis_"))
+# wia_series keeps every k-th interval where a site has more: a probe stored at every solver step has
+# ~70 000 intervals per cycle, which only blur a drawn line and make a 100 MB table
+SERIES_MAX_ROWS_PER_SITE = 2000
 
 
 @dataclass(frozen=True)
@@ -27,6 +33,7 @@ class PatientAnalysis:
     metrics: pd.DataFrame
     wia: dict  # scenario -> DataFrame
     sweep: pd.DataFrame
+    wia_series: dict  # scenario -> DataFrame
 
 
 def position_name(x_cm: float, length_cm: float) -> str:
@@ -58,6 +65,20 @@ def wia_table(rec: SimulationRecord) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def wia_series(rec: SimulationRecord) -> pd.DataFrame:
+    parts = []
+    for name in rec.vessel_names:
+        k = rec.midpoint(name)
+        wi = record_wave_intensity(rec, k)
+        st = max(1, -(-len(wi.t_s) // SERIES_MAX_ROWS_PER_SITE))
+        n = len(wi.t_s[::st])
+        parts.append(pd.DataFrame({"scenario": rec.scenario, "vessel": name, "x_cm": float(rec.probe_x_cm[k]),
+                                   "t_s": wi.t_s[::st],
+                                   **{f"{w}_W_m2_s2": wi.wave_series(w)[::st] * wi.per_dt2 for w in WAVES}},
+                                  index=pd.RangeIndex(n)))
+    return pd.concat(parts, ignore_index=True)
+
+
 def sweep_table(metrics: pd.DataFrame) -> pd.DataFrame:
     long = metrics.melt(id_vars=["scenario", "sweep", "variant", "outlets", "vessel", "label", "area_reduction"],
                         value_vars=list(SWEEP_METRICS), var_name="metric", value_name="value")
@@ -78,7 +99,8 @@ def sweep_table(metrics: pd.DataFrame) -> pd.DataFrame:
 def analyse_patient(records: list[SimulationRecord]) -> PatientAnalysis:
     metrics = pd.DataFrame([row for rec in records for row in scenario_metrics(rec)])
     wia = {rec.scenario: wia_table(rec) for rec in records}
-    return PatientAnalysis(metrics=metrics, wia=wia, sweep=sweep_table(metrics))
+    return PatientAnalysis(metrics=metrics, wia=wia, sweep=sweep_table(metrics),
+                           wia_series={rec.scenario: wia_series(rec) for rec in records})
 
 
-__all__ = ["PatientAnalysis", "analyse_patient", "wia_table", "sweep_table", "record_wave_intensity", "WAVES"]
+__all__ = ["PatientAnalysis", "analyse_patient", "wia_table", "wia_series", "sweep_table", "record_wave_intensity", "WAVES"]

@@ -1,5 +1,6 @@
 """Analysis outputs (docs/formats.md, "Analysis"): `analysis/metrics.csv`, `analysis/sweep.csv` and
-`analysis/<scenario>/wia.csv`, written in one atomic step; and the metrics table read back."""
+`analysis/<scenario>/wia.csv` and `analysis/<scenario>/wia_series.csv`, written in one atomic step; and the
+tables read back."""
 
 from __future__ import annotations
 
@@ -20,6 +21,16 @@ def write_analysis(out_dir: Path, analysis) -> None:
         for scenario, table in analysis.wia.items():
             (tmp / scenario).mkdir()
             table.to_csv(tmp / scenario / "wia.csv", index=False, float_format="%.6g")
+            write_csv_rows(tmp / scenario / "wia_series.csv", analysis.wia_series[scenario])
+
+
+def write_csv_rows(path: Path, table: pd.DataFrame) -> None:
+    """`table` as CSV, numbers to 6 significant digits, one %-format per row: DataFrame.to_csv with a
+    float_format formats value by value and takes twice as long on a patient's 90 000 wia_series rows."""
+    fmt = ",".join("%.6g" if pd.api.types.is_numeric_dtype(table[c]) else "%s" for c in table.columns)
+    with open(path, "w") as fh:
+        fh.write(",".join(table.columns) + "\n")
+        fh.writelines(fmt % row + "\n" for row in table.itertuples(index=False, name=None))
 
 
 def read_metrics(path: Path) -> pd.DataFrame:

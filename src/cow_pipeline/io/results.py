@@ -81,19 +81,17 @@ def write_waveforms_csv(path: Path, result) -> None:
             fh.write("\n".join(map(row.__mod__, map(tuple, block.tolist()))) + "\n")
 
 
-def write_npz(path: Path, *, stored: dict, deflated: dict) -> None:
-    """An .npz (np.load reads it) with `stored` arrays uncompressed and `deflated` ones compressed: the
-    float64 probe series compress to only ~80 % and are read on every analysis and report, so they are
-    stored as they are (a plain copy on reading); the float32 fields compress well and are read rarely."""
-    # deflate level 1: as small as the default level 6 for these arrays (measured: 2.21 against 2.21 MB)
-    # in 60 % of the time
-    with zipfile.ZipFile(path, "w", allowZip64=True, compresslevel=1) as zf:
-        for arrays, method in ((stored, zipfile.ZIP_STORED), (deflated, zipfile.ZIP_DEFLATED)):
-            for name, value in arrays.items():
-                info = zipfile.ZipInfo(name + ".npy", date_time=(1980, 1, 1, 0, 0, 0))
-                info.compress_type = method
-                with zf.open(info, "w", force_zip64=True) as fh:
-                    np.lib.format.write_array(fh, np.asanyarray(value), allow_pickle=False)
+def write_npz(path: Path, arrays: dict) -> None:
+    """An .npz (np.load reads it) with every array stored uncompressed and a fixed entry date (the same
+    result gives the same bytes). Not deflated: the float64 probe series compress to ~80 % and the float32
+    fields to ~78 % (measured on TopCoW CT 003: 4.6 against 5.2 MB), which cost 0.11 s per case to write,
+    a quarter of the solver's own time on a cohort case, and the series are read on every analysis."""
+    with zipfile.ZipFile(path, "w", allowZip64=True) as zf:
+        for name, value in arrays.items():
+            info = zipfile.ZipInfo(name + ".npy", date_time=(1980, 1, 1, 0, 0, 0))
+            info.compress_type = zipfile.ZIP_STORED
+            with zf.open(info, "w", force_zip64=True) as fh:
+                np.lib.format.write_array(fh, np.asanyarray(value), allow_pickle=False)
 
 
 def write_results(out_dir: Path, result, *, case_dict: dict | None = None) -> None:
@@ -118,7 +116,7 @@ def write_results(out_dir: Path, result, *, case_dict: dict | None = None) -> No
             fields = {"field_a_cm2": result.field_A.astype(np.float32),
                       "field_q_ml_s": result.field_Q.astype(np.float32),
                       "field_p_dyn_cm2": result.field_p.astype(np.float32)}
-        write_npz(tmp / "fields.npz", stored=arrays, deflated=fields)
+        write_npz(tmp / "fields.npz", {**arrays, **fields})
         if case_dict is not None:
             (tmp / "case.json").write_text(json.dumps(case_dict, indent=1))
 

@@ -17,7 +17,6 @@ import numpy as np  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from ..analysis.metrics import METRIC_UNITS, METRICS  # noqa: E402
-from ..analysis.tables import record_wave_intensity  # noqa: E402
 from ..analysis.wave_intensity import WAVE_NAMES, WAVES  # noqa: E402
 from ..io.atomic import atomic_path  # noqa: E402
 from ..physics.boundary import BoundaryContext  # noqa: E402
@@ -182,9 +181,10 @@ def scenario_overlays(records, path: Path) -> Path:
     return _save(fig, path)
 
 
-def wave_intensity_grid(records, path: Path) -> Path:
+def wave_intensity_grid(records, wia_series: dict, path: Path) -> Path:
     """Separated wave intensity dI/dt^2 at each vessel's midpoint: one row per vessel, the scenarios side by
-    side along the row (each over its own last cycle) on one shared intensity scale.
+    side along the row (each over its own last cycle) on one shared intensity scale. `wia_series` maps each
+    record's scenario to its analysis table (analysis/tables.py, wia_series).
 
     One axes per vessel rather than one per vessel and scenario: a 16-vessel, 5-scenario patient would need
     80 axes, and matplotlib's cost grows with the number of axes (ticks, layout), not with the lines; a
@@ -195,15 +195,13 @@ def wave_intensity_grid(records, path: Path) -> Path:
     offsets = [j * (period + gap) for j in range(len(records))]
     fig, axes = _row_axes(len(vessels), width=max(2.4 * len(records) + 1.6, 8.0), row_height=1.7,
                           top_in=0.9, bottom_in=0.85)
+    sites = [dict(tuple(wia_series[rec.scenario].groupby("vessel", sort=False))) for rec in records]
     for i, name in enumerate(vessels):
         ax = axes[i]
-        for j, rec in enumerate(records):
-            wi = record_wave_intensity(rec, rec.midpoint(name))
-            # ~2000 points a line: tens of thousands of samples per cycle only blur the drawn line
-            st = max(1, len(wi.t_s) // 2000)
-            t = wi.t_s[::st] - wi.t_s[0] + offsets[j]
+        for j, site in enumerate(sites):
+            t = site[name]["t_s"].to_numpy() + offsets[j]
             for w in WAVES:
-                ax.plot(t, wi.wave_series(w)[::st] * wi.per_dt2 / 1e3, color=WAVE_COLOURS[w], lw=0.9,
+                ax.plot(t, site[name][f"{w}_W_m2_s2"].to_numpy() / 1e3, color=WAVE_COLOURS[w], lw=0.9,
                         label=f"{w} ({WAVE_NAMES[w]})" if j == 0 else None)
         for j in range(1, len(records)):
             ax.axvline(offsets[j] - 0.5 * gap, color="#7f8c8d", lw=0.8)

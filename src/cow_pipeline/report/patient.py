@@ -33,19 +33,21 @@ class Figure:
 
 
 def _analysis_tables(patient_results: Path, records):
-    """metrics and midpoint WIA rows: from analysis/ when present and complete, else computed now."""
+    """metrics, the WIA rows and the midpoint WIA series (scenario -> table): from analysis/ when present
+    and complete, else computed now."""
     adir = patient_results / "analysis"
     scen = [r.scenario for r in records]
-    if (adir / "metrics.csv").is_file() and all((adir / s / "wia.csv").is_file() for s in scen):
+    if (adir / "metrics.csv").is_file() and all((adir / s / f).is_file() for s in scen
+                                                for f in ("wia.csv", "wia_series.csv")):
         metrics = read_metrics(adir / "metrics.csv")
         if sorted(metrics["scenario"].unique()) == sorted(scen):
             wia = pd.concat([pd.read_csv(adir / s / "wia.csv") for s in scen], ignore_index=True)
-            return metrics, wia
+            return metrics, wia, {s: pd.read_csv(adir / s / "wia_series.csv") for s in scen}
     a = analyse_patient(records)
-    return a.metrics, pd.concat(list(a.wia.values()), ignore_index=True)
+    return a.metrics, pd.concat(list(a.wia.values()), ignore_index=True), a.wia_series
 
 
-def make_figures(patient_results: Path, records, metrics, fig_dir: Path) -> list[Figure]:
+def make_figures(patient_results: Path, records, metrics, wia_series: dict, fig_dir: Path) -> list[Figure]:
     control = records[0]
     # waveform and wave-intensity figures show the hand-written scenarios; sweeps enter the metric figure
     shown = [r for r in records if "sweep" not in r.case.metadata] or records
@@ -70,7 +72,7 @@ def make_figures(patient_results: Path, records, metrics, fig_dir: Path) -> list
                       "FCW, FEW (forward, positive) and BCW, BEW (backward, negative) at each vessel's midpoint, "
                       "one row per vessel with the scenarios side by side along it on one intensity scale "
                       "(thesis figures 6.4-6.12).",
-                      figures.wave_intensity_grid(shown, fig_dir / "wave_intensity.png")))
+                      figures.wave_intensity_grid(shown, wia_series, fig_dir / "wave_intensity.png")))
     if any(b.kind == "structured_tree" for r in shown for b in r.case.boundaries):
         out.append(Figure("impedance", "Outlet impedance",
                           "Modulus and phase of each outlet's input impedance (thesis figure 3.4): structured trees "
@@ -132,13 +134,14 @@ def build_patient_report(patient_results: Path, out_file: Path, *, patient_dir: 
     records.sort(key=lambda r: (str(r.case.metadata.get("sweep", "")),
                                 max((s.area_reduction for v in r.case.network.vessels for s in v.stenoses),
                                     default=0.0), r.scenario))
-    metrics, wia = _analysis_tables(patient_results, records)
+    metrics, wia, wia_series = _analysis_tables(patient_results, records)
     order = {r.scenario: i for i, r in enumerate(records)}
     metrics = metrics.sort_values(["scenario"], key=lambda s: s.map(order), kind="stable")
     fig_dir = Path(fig_dir) if fig_dir else Path(out_file).with_name("figures")
     with atomic_dir(fig_dir) as tmp:
         html = _render(patient_results, records, metrics, wia, order, make_figures(patient_results, records,
-                                                                                    metrics, tmp), patient_dir)
+                                                                                    metrics, wia_series, tmp),
+                       patient_dir)
     atomic_write_text(Path(out_file), html)
     return Path(out_file)
 
