@@ -30,8 +30,9 @@ SOLVER_SPEC = (
               "of the Windkessel pressures; 'rest' = p = p0, q = 0"),
     Param(name="start_harmonics", unit="-", default=24, kind=int, doc="harmonics in the periodic start estimate"),
     Param(name="slow_mode_correction", unit="-", default=True, kind=bool,
-          doc="after the first cycle from the steady start, add what the network's slow RC modes still had "
-              "to change (solver/slow_modes.py); false: let them decay by themselves"),
+          doc="after the first cycle from the steady start, add what the network's slow modes (its compliance "
+              "discharging, low-frequency ringing) still had to change (solver/slow_modes.py); false: let them "
+              "decay by themselves"),
     Param(name="store_dt_s", unit="s", default=1.0e-3, check="positive",
           doc="sampling interval of stored waveforms and fields (rounded to divide the period; samples are "
               "interpolated between time steps; for the solver's own resolution use probe_sampling: step)"),

@@ -3,7 +3,10 @@ transmission-line network linearised about it for the inflow's harmonics, and th
 after the first cycle put the run at the periodic state (0.1 mmHg, 0.1 % mean flow) in at most 3 cycles
 on these cases. (From the earlier lumped start, without the vessels' compliance, the Boileau aortic
 bifurcation needed 13 and the circle of Willis 8; without the slow-mode correction the circle of Willis
-needs 5.) benchmarks/solver_speed.py prints the cycles of ADAN56 too (4)."""
+needs 5; with the slow RC mode alone and not its 1.8 Hz ringing, ADAN56 needs 4.) Not here: the tapered
+vessel with the unmatched tree (lrr 50) takes 4; its change between cycles 2 and 3 is 0.108 mmHg, a
+ringing of the tube between the inflow and the reflecting tree at 2.7 Hz and above, faster than the
+correction can extrapolate (solver/slow_modes.py, MAX_TURNS)."""
 
 from __future__ import annotations
 
@@ -41,6 +44,7 @@ CASES = {
     "thesis three-daughter, structured trees": lambda: patient_case("kang2023_three_daughter", "trees_mca_stenosis_00"),
     "thesis two-daughter, 75 % MCA stenosis": lambda: patient_case("kang2023_two_daughter", "mca_stenosis_75"),
     "Alastruey circle of Willis, dz 1 mm": lambda: at_1mm(load_openbf(OPENBF / "circle_of_willis.yaml")),
+    "ADAN56, dz 1 mm": lambda: at_1mm(load_openbf(OPENBF / "adan56.yaml")),
     "thesis 3.4 tapered vessel, Windkessel": lambda: patient_case("kang2023_tapered_vessel", "windkessel"),
     "thesis 3.4 tapered vessel, R1 -20 %": lambda: patient_case("kang2023_tapered_vessel", "windkessel_R1_minus20"),
     "thesis 3.4 tapered vessel, matched tree": lambda: patient_case("kang2023_tapered_vessel",

@@ -199,7 +199,8 @@ class Simulation:
                     break
             prev_p, prev_qm = p.copy(), qm.copy()
             if cycle == 1 and self.slow_modes is not None:
-                correct_after_cycle(g, self.slow_modes, self.A_init, self.bstate_init, A, Q, bstate, xprev)
+                correct_after_cycle(g, self.slow_modes, (self.A_init, self.Q_init, self.bstate_init), A, Q, bstate,
+                                    xprev)
         wall = time.perf_counter() - t0
         inflow = -sum(bqsum[k] for k, b in enumerate(g.boundaries) if bqsum[k] < 0)
         outflow = sum(bqsum[k] for k, b in enumerate(g.boundaries) if bqsum[k] > 0)

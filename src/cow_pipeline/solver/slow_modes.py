@@ -1,31 +1,47 @@
 """The network's slow modes, and the one correction after the first cycle that removes them.
 
-Started from the linear periodic state (start.py), what is left of the transient after one cycle is
-almost entirely the slowest mode of the network's compliance discharging through its resistances: on the
-Alastruey circle of Willis every outlet's capacitor state changes by the same factor, 0.447 per cycle,
-from the third cycle on, and so does the network's volume (tests/accuracy/test_slow_modes.py). The linear
-start cannot remove it: it is driven by the nonlinear mean shift (the mean of p(A), convection, the
-junctions' total pressure), which the linear network does not have.
+Started from the linear periodic state (start.py), what is left of the transient after one cycle is what
+the network's slowest modes have not yet done. Two kinds matter:
 
-The lumped RC model of the network (the slow dynamics have no inertance):
+* the compliance discharging through the resistances: on the Alastruey circle of Willis every outlet's
+  capacitor state changes by the same factor, 0.447 per cycle, from the third cycle on, and so does the
+  network's volume (tests/accuracy/test_slow_modes.py);
+* a low-frequency ringing of the whole network: on ADAN56 a 1.8 Hz mode of the aorta and the legs that
+  loses only 92 % of its amplitude a cycle and left the legs' mean flows 0.1 % from periodic after the
+  second cycle.
 
-    C dP/dt = -G P                                                                  (S.1)
+The linear start cannot remove them: they are driven by the nonlinear shift (the mean of p(A),
+convection, the junctions' total pressure), which the linear network does not have.
 
-with P the pressures of the network nodes, of points along each vessel (a vessel is cut into pieces of
-about PIECE_CM, at most MAX_PIECES: a long vessel's slow mode is not linear along it) and of every
-relaxation element of an impedance outlet (the Windkessel capacitor: C = tau / R). Each piece holds the
-compliance int A / (rho c(A)^2) dx at the mean state (half at each of its points) and the resistance
-rho int K_R(A) / A^2 dx plus the linear part (a + 2 b |q|) of a stenosis loss inside it. An outlet's
-elements slower than FAST_ELEMENT x T are capacitors (1 / R_m across each); the faster ones follow their
-flow (y = R_m x) and add R_m to the series resistance R_inf that joins the outlet node to the slow ones.
-Flow inlets add nothing; prescribed-pressure nodes hold P = 0.
-G v = mu C v (symmetric, C > 0) gives modes v_j, C-orthonormal, decaying by lambda_j = exp(-mu_j T) a
-cycle. If the first cycle changed the stored volumes by dV (vessels: dA dx to the nearest point;
-elements: C dy), mode j holds a_j = v_j' dV of that change and, decaying geometrically, still has
-a_j lambda_j / (1 - lambda_j) to go; that remainder is added to the state once, after the first cycle
-(pressures along each vessel shifted linearly between its points' shifts, flows by the pieces' and the
-points' currents, the elements' states y shifted). Modes faster than `MIN_LAMBDA` a cycle are left alone:
-they are gone by the next cycle anyway.
+The lumped model of the network, linear about the mean state:
+
+    C_i dP_i/dt = sum of the piece flows into point i - the outlet's flow x at i        (S.1)
+    L_p dQ_p/dt = P_a - P_b - R_p Q_p                     (piece p from point a to b)   (S.2)
+    x = (P_i - sum_m y_m) / R_inf,   tau_m dy_m/dt = R_m x - y_m       (outlet at i)    (S.3)
+
+with P the pressures of the network nodes and of points along each vessel (a vessel is cut into pieces of
+about PIECE_CM, at most MAX_PIECES), Q the pieces' flows and y the states of every relaxation element of
+an impedance outlet (the Windkessel capacitor; a structured tree's fitted terms, of either sign). A piece
+holds the compliance int A / (rho c(A)^2) dx at the mean state (half at each of its points), the
+inertance rho int dx / A and the resistance rho int K_R(A) / A^2 dx plus the linear part (a + 2 b |q|) of
+a stenosis loss inside it. Flow inlets add nothing; prescribed-pressure nodes hold P = 0.
+
+Written M dz/dt = K z (M diagonal: C, L, tau), the modes are the eigenvectors v_j of J = M^-1 K with
+rates s_j (complex for ringing) and left eigenvectors w_j; a mode changes by lambda_j = exp(s_j T) a
+cycle. If the first cycle changed the state by dz (the points' pressures from the volume change to the
+nearest point, dA dx / C; the pieces' mean flows; the elements' states), mode j holds
+a_j = w_j' dz / (w_j' v_j) of that change and, decaying geometrically, still has a_j lambda_j / (1 -
+lambda_j) to go; that remainder is added to the state once, after the first cycle (pressures along each
+vessel shifted linearly between its points' shifts; flows by the pieces' shifts and, at the points, the
+current of the half-pieces' compliance; the elements' states).
+
+Two kinds of mode are left alone:
+* those decaying faster than MIN_LAMBDA a cycle: they are gone by the next cycle anyway;
+* those turning more than MAX_TURNS a cycle. Extrapolating a mode needs its phase over the cycle,
+  2 pi f T, to about 0.3 rad; a 2 % error in the lumped model's wave speed shifts that phase by
+  2 pi f T x 0.02, which stays below 0.3 rad up to f T = 2.4. Faster ringing would be corrected with the
+  wrong phase. It also keeps out the ladder's own lightly damped modes near its cut-off (60-90 Hz on
+  ADAN56's 2 cm pieces), which the grid does not have.
 """
 
 from __future__ import annotations
@@ -37,9 +53,12 @@ import numpy as np
 from ..physics import wall as wall_law
 
 MIN_LAMBDA = 0.05  # modes that decay faster than this per cycle are not corrected
-FAST_ELEMENT = 0.2  # an outlet element with tau < this x the period follows its flow: y = R x
+MAX_TURNS = 2.5  # nor modes that ring faster than this many periods per cycle (their phase is not known)
 PIECE_CM = 2.0  # target length of a vessel piece in the lumped model
 MAX_PIECES = 8
+# up to this many states the modes come from a dense eigen-decomposition (10 ms at 200 states); above it
+# (ADAN56 has 706) shift-invert Arnoldi finds only the few near s = 0 (20 ms against 0.45 s dense)
+DENSE_STATES = 400
 
 
 @dataclass(frozen=True)
@@ -48,23 +67,27 @@ class VesselPieces:
 
     x_cm: np.ndarray  # (K + 1,) positions of the points along the vessel, 0 .. L
     state: tuple  # (K + 1,) state row of each point, None at a prescribed-pressure end
+    flow: tuple  # (K,) state row of each piece's flow
     R: np.ndarray  # (K,) resistance of each piece [dyn s/cm^5]
+    L: np.ndarray  # (K,) inertance of each piece [g/cm^4]
     C: np.ndarray  # (K,) compliance of each piece [cm^5/dyn]
 
 
 @dataclass(frozen=True)
 class SlowModes:
-    """Modes of (S.1) slower than MIN_LAMBDA per cycle: `vectors` (n_states, n_modes), C-orthonormal;
-    `lam` the decay per cycle and `mu` the rate [1/s], lam = exp(-mu T); the states: `vessels` (each
-    vessel's points) and `element_state` ((boundary k, element m) -> row) with `element_C` [cm^5/dyn]."""
+    """The modes of (S.1)-(S.3) kept for the correction: right eigenvectors `vectors` (n_states, n_modes),
+    the rows `left` (n_modes, n_states) that give a state's share in each (left @ vectors = I), the rates
+    `s` [1/s] and the change per cycle `lam` = exp(s T) (complex for ringing modes, in conjugate pairs);
+    the states: `vessels` (each vessel's points and pieces), `element_state` ((boundary k, element m) ->
+    row) and `point_C`, the compliance of every state row that is a point (0 elsewhere) [cm^5/dyn]."""
 
     vectors: np.ndarray
+    left: np.ndarray
+    s: np.ndarray
     lam: np.ndarray
-    mu: np.ndarray
     vessels: tuple
     element_state: dict
-    element_C: np.ndarray
-    fast_elements: dict  # (boundary k, element m) -> R_m of the elements that follow their flow
+    point_C: np.ndarray
 
 
 def _vessel_nodes(grid, vi):
@@ -78,116 +101,151 @@ def _cumulative(x, y):
     return np.concatenate([[0.0], np.cumsum(0.5 * (y[1:] + y[:-1]) * np.diff(x))])
 
 
-def _pieces(grid, vi, q_mean, p_mean, state_of, next_row) -> tuple[VesselPieces, int]:
+def _pieces(grid, vi, q_mean, A_mean, c_mean, state_of, next_row) -> tuple[VesselPieces, int]:
     v = grid.case.network.vessels[vi]
     idx, x = _vessel_nodes(grid, vi)
     seg = np.repeat(np.arange(len(grid.segments)), grid.nn)[idx]
-    A_all = grid.area_at(p_mean)
-    A, c = A_all[idx], grid.wave_speed_at(A_all)[idx]
+    A, c = A_mean[idx], c_mean[idx]
     kr = grid.krc[seg] + grid.krs[seg] * np.sqrt(A)
     K = int(min(MAX_PIECES, max(1, round(v.length_cm / PIECE_CM))))
     xs = np.linspace(0.0, v.length_cm, K + 1)
-    C = np.diff(np.interp(xs, x, _cumulative(x, A / (grid.rho * c**2))))
-    R = np.diff(np.interp(xs, x, _cumulative(x, grid.rho * kr / A**2)))
+
+    def per_piece(y):
+        return np.diff(np.interp(xs, x, _cumulative(x, y)))
+
+    C, L, R = per_piece(A / (grid.rho * c**2)), per_piece(grid.rho / A), per_piece(grid.rho * kr / A**2)
     for sid in grid.seg_of_vessel[vi]:  # stenosis losses, linearised about the mean flow, where they are
         for e, xe in ((2 * sid, grid.segments[sid].x0_cm), (2 * sid + 1, grid.segments[sid].x1_cm)):
             la, lb, _ = grid.end_losses.get(e, (0.0, 0.0, 0.0))
             R[min(int(np.searchsorted(xs, xe, side="right")) - 1, K - 1)] += la + 2.0 * lb * abs(q_mean)
-    rows = [state_of(v.from_node)]
-    for _ in range(K - 1):
-        rows.append(next_row)
-        next_row += 1
-    rows.append(state_of(v.to_node))
-    return VesselPieces(x_cm=xs, state=tuple(rows), R=np.maximum(R, 1e-12), C=C), next_row
+    points = (state_of(v.from_node), *range(next_row, next_row + K - 1), state_of(v.to_node))
+    flows = tuple(range(next_row + K - 1, next_row + 2 * K - 1))
+    return (VesselPieces(x_cm=xs, state=points, flow=flows, R=np.maximum(R, 1e-12), L=L, C=C),
+            next_row + 2 * K - 1)
 
 
-def slow_modes(grid, q_mean, p_mean) -> SlowModes | None:
-    """The modes of (S.1) slower than MIN_LAMBDA per cycle; None when there are none. `q_mean` per vessel
-    [ml/s] and `p_mean` per grid node [dyn/cm^2]: the mean state (start.mean_state)."""
+def _network_equations(grid, q_mean, p_mean):
+    """(S.1)-(S.3) as M dz/dt = K z: the diagonal M, K as (rows, cols, values) triplets, the vessels'
+    pieces and the element rows; None when the outlets are not of that form."""
     case = grid.case
     roles = {b.node: b.role for b in case.boundaries}
     node_state = {n: i for i, n in enumerate([n for n in case.network.nodes if roles.get(n) != "pressure"])}
     next_row = len(node_state)
+    A_mean = grid.area_at(p_mean)
+    c_mean = grid.wave_speed_at(A_mean)
     vessels = []
     for vi in range(len(case.network.vessels)):
-        vp, next_row = _pieces(grid, vi, q_mean[vi], p_mean, node_state.get, next_row)
+        vp, next_row = _pieces(grid, vi, q_mean[vi], A_mean, c_mean, node_state.get, next_row)
         vessels.append(vp)
-    # Outlet elements much faster than a cycle follow their flow (y = R x) and add to the series
-    # resistance; a structured tree's fit has such elements of either sign. The slower ones are states.
-    element_state, element_C, element_R, fast, series_R = {}, [], [], {}, {}
+    element_state, outlets = {}, []
     for k, b in enumerate(grid.boundaries):
         if b.role != "impedance":
             continue
-        r_series = grid.bpar[k, 0]
+        if not grid.bpar[k, 0] > 0 or b.node not in node_state:
+            return None  # no resistance in series with the elements: the outflow is not x = (P - y) / R
+        elements = []
         for m in range(int(grid.bpar[k, 2])):
-            R_m, tau_m = grid.bpar[k, 3 + 2 * m], grid.bpar[k, 4 + 2 * m]
-            if tau_m < FAST_ELEMENT * case.period_s:
-                fast[(k, m)] = R_m
-                r_series += R_m
-            elif R_m > 0:
-                element_state[(k, m)] = next_row
-                next_row += 1
-                element_C.append(tau_m / R_m)
-                element_R.append(R_m)
-            else:
-                return None  # a slow element that is not a resistor-capacitor pair
-        if not r_series > 0 or b.node not in node_state:
-            return None  # no resistance in series with the slow elements: not a lumped RC network
-        series_R[k] = r_series
-    n = next_row
-    if n == 0:
-        return None
-    C = np.zeros(n)
-    G = np.zeros((n, n))
+            element_state[(k, m)] = next_row
+            elements.append((next_row, grid.bpar[k, 3 + 2 * m], grid.bpar[k, 4 + 2 * m]))
+            next_row += 1
+        outlets.append((node_state[b.node], grid.bpar[k, 0], elements))
+    M = np.zeros(next_row)
+    rows, cols, vals = [], [], []
+
+    def add(r, c, v):
+        rows.append(r)
+        cols.append(c)
+        vals.append(v)
+
     for vp in vessels:
-        for p in range(len(vp.R)):
-            a, b = vp.state[p], vp.state[p + 1]
-            g = 1.0 / vp.R[p]
-            for i in (a, b):
-                if i is not None:
-                    C[i] += 0.5 * vp.C[p]
-                    G[i, i] += g
-            if a is not None and b is not None:
-                G[a, b] -= g
-                G[b, a] -= g
-    for k, b in enumerate(grid.boundaries):
-        if b.role != "impedance":
-            continue
-        i = node_state[b.node]
-        rows = [element_state[(k, m)] for m in range(int(grid.bpar[k, 2])) if (k, m) in element_state]
-        # x = (P_i - sum_m y_m) / R_series leaves node i and charges every slow element in the chain
-        g = 1.0 / series_R[k]
-        for a in [i, *rows]:
-            for c in [i, *rows]:
-                G[a, c] += g if (a == i) == (c == i) else -g
-    for r, Cm, Rm in zip(element_state.values(), element_C, element_R):
-        C[r] = Cm
-        G[r, r] += 1.0 / Rm
-    if not np.all(C > 0):
+        for p, r in enumerate(vp.flow):
+            M[r] = vp.L[p]
+            add(r, r, -vp.R[p])
+            for i, sign in ((vp.state[p], 1.0), (vp.state[p + 1], -1.0)):
+                if i is not None:  # (S.2): +P_a - P_b; (S.1): the flow leaves a and enters b
+                    M[i] += 0.5 * vp.C[p]
+                    add(r, i, sign)
+                    add(i, r, -sign)
+    for i, r_inf, elements in outlets:
+        g = 1.0 / r_inf
+        add(i, i, -g)
+        for r, R_m, tau_m in elements:
+            M[r] = tau_m
+            add(i, r, g)
+            add(r, i, R_m * g)
+            add(r, r, -1.0)
+            for r2, _, _ in elements:
+                add(r, r2, -R_m * g)
+    if not np.all(M > 0):
         return None
-    # G v = mu C v with C diagonal: the symmetric C^-1/2 G C^-1/2 u = mu u, v = C^-1/2 u (v' C v = 1)
-    scale = 1.0 / np.sqrt(C)
-    mu, U = np.linalg.eigh(scale[:, None] * G * scale[None, :])
-    V = scale[:, None] * U
-    mu = np.maximum(mu, 0.0)
-    lam = np.exp(-mu * case.period_s)
-    keep = lam > MIN_LAMBDA
-    if not np.any(keep):
+    return M, (np.array(rows), np.array(cols), np.array(vals)), tuple(vessels), element_state
+
+
+def _kept(s, T):
+    return (np.abs(np.exp(s * T)) > MIN_LAMBDA) & (np.abs(s.imag) * T <= 2 * np.pi * MAX_TURNS)
+
+
+def _modes_near_zero(M, triplets, T):
+    """Right eigenvectors, left rows (left @ right = I) and rates of J = M^-1 K for the kept modes."""
+    n = M.size
+    r, c, v = triplets
+    if n <= DENSE_STATES:
+        J = np.zeros((n, n))
+        np.add.at(J, (r, c), v / M[r])
+        s, V = np.linalg.eig(J)
+        keep = _kept(s, T)
+        return V[:, keep], np.linalg.inv(V)[keep], s[keep]
+    # Every kept mode has |s| below this; shift-invert Arnoldi about s = 0 returns the modes nearest it.
+    # scipy is imported here, not at the top: most networks take the dense path, and a simulation process
+    # of a cohort job then does not pay scipy's import (0.2 s).
+    from scipy.sparse import csc_matrix
+    from scipy.sparse.linalg import eigs
+
+    bound = np.hypot(np.log(MIN_LAMBDA), 2 * np.pi * MAX_TURNS) / T
+    J = csc_matrix((v / M[r], (r, c)), shape=(n, n))
+    k = 12
+    while True:
+        s, V = eigs(J, k=k, sigma=0.0)
+        if np.abs(s).max() > bound or k >= n // 2:
+            break
+        k *= 2
+    sl, W = eigs(J.T.tocsc(), k=k, sigma=0.0)
+    keep = _kept(s, T)
+    s, V = s[keep], V[:, keep]
+    match = np.array([np.argmin(np.abs(sl - x)) for x in s])
+    W = W[:, match].T
+    W = W / np.sum(W * V.T, axis=1)[:, None]  # w_j' v_j = 1
+    return V, W, s
+
+
+def slow_modes(grid, q_mean, p_mean) -> SlowModes | None:
+    """The kept modes of (S.1)-(S.3); None when there are none or the outlets are not of that form.
+    `q_mean` per vessel [ml/s] and `p_mean` per grid node [dyn/cm^2]: the mean state (start.mean_state)."""
+    eq = _network_equations(grid, q_mean, p_mean)
+    if eq is None:
         return None
-    return SlowModes(vectors=V[:, keep], lam=lam[keep], mu=mu[keep], vessels=tuple(vessels),
-                     element_state=element_state, element_C=np.array(element_C), fast_elements=fast)
+    M, triplets, vessels, element_state = eq
+    T = grid.case.period_s
+    V, W, s = _modes_near_zero(M, triplets, T)
+    if s.size == 0:
+        return None
+    point_C = np.zeros(M.size)
+    for vp in vessels:
+        point_C[[i for i in vp.state if i is not None]] = M[[i for i in vp.state if i is not None]]
+    return SlowModes(vectors=V, left=W, s=s, lam=np.exp(s * T), vessels=vessels, element_state=element_state,
+                     point_C=point_C)
 
 
-def correct_after_cycle(grid, modes: SlowModes, A_start, bstate_start, A, Q, bstate, xprev) -> None:
-    """Add to the state (A, Q, bstate, xprev), in place, what the slow modes still had to change after a
-    cycle that went from (A_start, bstate_start) to (A, bstate).
+def correct_after_cycle(grid, modes: SlowModes, start, A, Q, bstate, xprev) -> None:
+    """Add to the state (A, Q, bstate, xprev), in place, what the kept modes still had to change after a
+    cycle that went from `start` = (A, Q, bstate) to (A, Q, bstate).
 
-    The flows change with the modes as in (S.1): through each piece's resistance by dP / R, and at each
-    point also by the current of the compliance that the decaying mode discharges there, mu C dP (so a
-    flow inlet's vessel keeps its prescribed inflow, and an outlet's end flow is the one the outlet's
-    elements take): a pressure shift without its flows starts waves."""
-    n = modes.vectors.shape[0]
-    dV = np.zeros(n)
+    The flows change with the modes: the pieces' flows by their own shift and, at the points, by the
+    current of the half-pieces' compliance that the mode charges there (so a flow inlet's vessel keeps its
+    prescribed inflow, and an outlet's end flow is the one the outlet's elements take): a pressure shift
+    without its flows starts waves."""
+    A_start, Q_start, bstate_start = start
+    dz = np.zeros(modes.vectors.shape[0])
     for vi, vp in enumerate(modes.vessels):
         idx, x = _vessel_nodes(grid, vi)
         w = np.zeros(x.size)  # trapezoidal weights
@@ -196,19 +254,22 @@ def correct_after_cycle(grid, modes: SlowModes, A_start, bstate_start, A, Q, bst
         nearest = np.abs(x[:, None] - vp.x_cm[None, :]).argmin(axis=1)
         for j, row in enumerate(vp.state):
             if row is not None:
-                dV[row] += np.sum(((A[idx] - A_start[idx]) * w)[nearest == j])
-    for j, ((k, m), r) in enumerate(modes.element_state.items()):
-        dV[r] = modes.element_C[j] * (bstate[k, 1 + m] - bstate_start[k, 1 + m])
-    a = modes.vectors.T @ dV  # C-orthonormal modes: the share of the change in each
+                dz[row] += np.sum(((A[idx] - A_start[idx]) * w)[nearest == j])
+        dz[list(vp.flow)] = np.diff(np.interp(vp.x_cm, x, _cumulative(x, Q[idx] - Q_start[idx]))) / np.diff(vp.x_cm)
+    points = modes.point_C > 0
+    dz[points] /= modes.point_C[points]  # volume to pressure
+    for (k, m), r in modes.element_state.items():
+        dz[r] = bstate[k, 1 + m] - bstate_start[k, 1 + m]
+    a = modes.left @ dz  # each mode's share of the change
     b = a * modes.lam / (1.0 - modes.lam)  # what each still had to change
-    shift = modes.vectors @ b
-    rate = modes.vectors @ (modes.mu * b)  # -d(shift)/dt of the decaying modes
+    shift = np.real(modes.vectors @ b)
+    rate = np.real(modes.vectors @ (modes.s * b))  # d(shift)/dt
     for vi, vp in enumerate(modes.vessels):
         dP = np.array([shift[r] if r is not None else 0.0 for r in vp.state])
-        dR = np.array([rate[r] if r is not None else 0.0 for r in vp.state])
-        q_piece = -np.diff(dP) / vp.R
-        # flow at each point: the piece before it plus the current of that piece's half at the point
-        q_point = np.concatenate([[q_piece[0] - 0.5 * vp.C[0] * dR[0]], q_piece + 0.5 * vp.C * dR[1:]])
+        dPdt = np.array([rate[r] if r is not None else 0.0 for r in vp.state])
+        q_piece = shift[list(vp.flow)]
+        # flow at each point: its piece's flow less the current into that piece's half at the point
+        q_point = np.concatenate([[q_piece[0] + 0.5 * vp.C[0] * dPdt[0]], q_piece - 0.5 * vp.C * dPdt[1:]])
         xq = np.concatenate([vp.x_cm, 0.5 * (vp.x_cm[1:] + vp.x_cm[:-1])])
         order = np.argsort(xq, kind="stable")
         xq, qq = xq[order], np.concatenate([q_point, q_piece])[order]
@@ -225,8 +286,4 @@ def correct_after_cycle(grid, modes: SlowModes, A_start, bstate_start, A, Q, bst
         bstate[k, 1 + m] += shift[r]
     for k, bnd in enumerate(grid.boundaries):
         if bnd.role == "impedance":
-            x_new = xprev[grid.bend[k]]
-            for (kk, m), R_m in modes.fast_elements.items():
-                if kk == k:
-                    bstate[k, 1 + m] += R_m * (x_new - bstate[k, 0])
-            bstate[k, 0] = x_new
+            bstate[k, 0] = xprev[grid.bend[k]]
