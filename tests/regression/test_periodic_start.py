@@ -3,10 +3,9 @@ transmission-line network linearised about it for the inflow's harmonics, and th
 after the first cycle put the run at the periodic state (0.1 mmHg, 0.1 % mean flow) in at most 3 cycles
 on these cases. (From the earlier lumped start, without the vessels' compliance, the Boileau aortic
 bifurcation needed 13 and the circle of Willis 8; without the slow-mode correction the circle of Willis
-needs 5; with the slow RC mode alone and not its 1.8 Hz ringing, ADAN56 needs 4.) Not here: the tapered
-vessel with the unmatched tree (lrr 50) takes 4; its change between cycles 2 and 3 is 0.108 mmHg, a
-ringing of the tube between the inflow and the reflecting tree at 2.7 Hz and above, faster than the
-correction can extrapolate (solver/slow_modes.py, MAX_TURNS)."""
+needs 5; with the slow RC mode alone and not its 1.8 Hz ringing, ADAN56 needs 4; with the mean pressure
+shared linearly along a vessel instead of as its resistance, the tapered vessel with the unmatched tree
+needs 4.)"""
 
 from __future__ import annotations
 
@@ -49,6 +48,8 @@ CASES = {
     "thesis 3.4 tapered vessel, R1 -20 %": lambda: patient_case("kang2023_tapered_vessel", "windkessel_R1_minus20"),
     "thesis 3.4 tapered vessel, matched tree": lambda: patient_case("kang2023_tapered_vessel",
                                                                     "structured_tree_matched"),
+    "thesis 3.4 tapered vessel, unmatched tree (lrr 50)": lambda: patient_case("kang2023_tapered_vessel",
+                                                                               "structured_tree"),
 }
 
 
@@ -61,3 +62,25 @@ def test_at_most_three_cycles(name):
     r = simulate(case, store_fields=False)
     print(f"{name}: {r.cycles} cycles, changes {[round(dp, 4) for dp, _ in r.history]} mmHg")
     assert r.converged and r.cycles <= 3
+
+
+def test_steady_inflow_starts_at_the_steady_state():
+    """With a steady inflow the mean solution is the solver's own steady state: along the thesis's tapered
+    vessel (r 0.4 to 0.25 cm, 53.8 ml/s) the pressure falls with the resistance int rho K_R / A^2 dx and
+    the Bernoulli term, 28.5 mmHg, five times faster at the narrow end than at the wide one. The first
+    cycle from that start changes nothing."""
+    case = patient_case("kang2023_tapered_vessel", "windkessel")
+    inflow = [b for b in case.boundaries if b.role == "flow"]
+    steady = replace(inflow[0].waveform, values=tuple(inflow[0].waveform.mean() for _ in inflow[0].waveform.values))
+    boundaries = tuple(replace(b, waveform=steady) if b.role == "flow" else b for b in case.boundaries)
+    case = case.with_changes(boundaries=boundaries, solver=case.solver.replace(
+        probe_sampling="store", min_cycles=2, max_cycles=2, slow_mode_correction=False))
+    r = simulate(case, store_fields=False)
+    p = r.probe_p / 1333.22
+    x = [pr.x_cm for pr in r.probes]
+    first, last = x.index(0.0), x.index(100.0)
+    near_0, near_100 = x.index(10.0), x.index(90.0)
+    print(f"change over a cycle {r.history[0][0]:.2e} mmHg; drop {p[first, 0] - p[last, 0]:.2f} mmHg; "
+          f"first 10 cm {p[first, 0] - p[near_0, 0]:.2f}, last 10 cm {p[near_100, 0] - p[last, 0]:.2f} mmHg")
+    assert r.history[0][0] < 1e-3
+    assert p[near_100, 0] - p[last, 0] > 4 * (p[first, 0] - p[near_0, 0])

@@ -77,7 +77,9 @@ def _solve_graph(case, ctx, lumped, omega, q_bar, sources, nonlinear, total_pres
     With `total_pressure` (the mean solution when junctions conserve p + rho u^2 / 2) the node
     pressures are total pressures: along a vessel the total pressure falls by the friction and lesion
     losses only (the steady momentum balance; the Bernoulli term is in the total pressure), and a
-    boundary's static pressure is its node's less rho u^2 / 2 at the vessel end."""
+    boundary's static pressure is its node's less rho u^2 / 2 at the vessel end. Without it, the mean
+    static pressure also changes between a vessel's ends by the Bernoulli term rho q^2 / 2 (1 / A_L^2 -
+    1 / A_0^2) (a tapered vessel's)."""
     nodes = case.network.nodes
     idx = {n: i for i, n in enumerate(nodes)}
     vessels = case.network.vessels
@@ -100,6 +102,11 @@ def _solve_graph(case, ctx, lumped, omega, q_bar, sources, nonlinear, total_pres
             if omega == 0:
                 z = R + a + (2.0 * b * abs(q[k]) if nonlinear else 0.0)
                 rhs[k] = -(b * q[k] * abs(q[k])) if nonlinear else 0.0
+                if nonlinear and not total_pressure:
+                    # static node pressures: the Bernoulli change between the ends, kd q^2, linearised
+                    kd = 0.5 * case.blood.density_g_cm3 * (1.0 / lumped[k][6] ** 2 - 1.0 / lumped[k][5] ** 2)
+                    z += 2.0 * kd * q[k]
+                    rhs[k] -= kd * q[k] ** 2
             else:
                 z = R + a + 2.0 * b * abs(q[k]) + 1j * omega * (L + c)
             M[k, idx[v.from_node]] += 1.0
@@ -218,11 +225,14 @@ def _solve_lines(grid, ctx, omega, q_bar, cells, sources):
     return P, x[nN:][0::2], chains, ends
 
 
-def mean_node_pressure(grid, P_nodes, q_vessels, area=None) -> np.ndarray:
+def mean_node_pressure(grid, P_nodes, q_vessels, area, *, total: bool) -> np.ndarray:
     """The mean static pressure at every grid node [dyn/cm^2] from the mean solution (network node
-    pressures, vessel flows): it falls linearly along each vessel between its ends, less the stenoses'
-    losses at the vessel's ends and interior cuts. With `area` (per grid node) the node pressures are
-    total pressures, and rho (q / A)^2 / 2 is taken off at each grid node."""
+    pressures, vessel flows), at the grid's `area` per node: the steady momentum balance along each vessel.
+    Its friction drop is shared along it as the resistance int rho K_R(A) / A^2 dx is (not linearly in x:
+    on the thesis's tapered vessel, r 0.4 to 0.25 cm, a linear share put the middle 3.8 mmHg off), less
+    the stenoses' losses at the vessel's ends and interior cuts; the static pressure is the total less
+    rho (q / A)^2 / 2 at each node. With `total` the node pressures are total pressures; else static ones,
+    and the Bernoulli change between the vessel's ends is part of the drop (_solve_graph)."""
     idx = {n: i for i, n in enumerate(grid.case.network.nodes)}
     out = np.zeros(grid.n_nodes_total)
     for vi, v in enumerate(grid.case.network.vessels):
@@ -233,18 +243,30 @@ def mean_node_pressure(grid, P_nodes, q_vessels, area=None) -> np.ndarray:
             la, lb, _ = grid.end_losses.get(e, (0.0, 0.0, 0.0))
             return la * qv + lb * qv * abs(qv)
 
+        kinetic = {sid: 0.5 * grid.rho * (qv / area[grid.off[sid]:grid.off[sid] + grid.nn[sid]]) ** 2 for sid in ids}
         p_start = P_nodes[idx[v.from_node]] - dp_of(2 * ids[0])
         p_end = P_nodes[idx[v.to_node]] + dp_of(2 * ids[-1] + 1)
+        if not total:  # static end pressures: to total ones
+            p_start, p_end = p_start + kinetic[ids[0]][0], p_end + kinetic[ids[-1]][-1]
         interior = [dp_of(2 * sid) for sid in ids[1:]]
         frict = p_start - p_end - sum(interior)
+        # the resistance from x = 0 to each node, over the vessel's segments in order
+        share = []
+        before = 0.0
+        for sid in ids:
+            o, n = grid.off[sid], grid.nn[sid]
+            A = area[o:o + n]
+            r = grid.rho * (grid.krc[sid] + grid.krs[sid] * np.sqrt(A)) / A**2
+            cum = before + np.concatenate([[0.0], np.cumsum(0.5 * (r[1:] + r[:-1]) * np.diff(grid.x_node[o:o + n]))])
+            share.append(cum)
+            before = cum[-1]
         drop_before = 0.0
         for j, sid in enumerate(ids):
             if j > 0:
                 drop_before += interior[j - 1]
             o, n = grid.off[sid], grid.nn[sid]
-            out[o:o + n] = p_start - drop_before - frict * grid.x_node[o:o + n] / v.length_cm
-            if area is not None:
-                out[o:o + n] -= 0.5 * grid.rho * (qv / area[o:o + n]) ** 2
+            frac = share[j] / before if before > 0 else grid.x_node[o:o + n] / v.length_cm  # inviscid: linear
+            out[o:o + n] = p_start - drop_before - frict * frac - kinetic[sid]
     return out
 
 
@@ -259,7 +281,7 @@ def _mean_solution(grid, ctx, sources, total):
         lumped = _vessel_lumped(grid, area)
         P_bar, q_bar = _solve_graph(case, ctx, lumped, 0.0, q_bar, sources, True, total_pressure=total)
         P_bar, q_bar = P_bar.real, q_bar.real
-        p_new = mean_node_pressure(grid, P_bar, q_bar, area if total else None)
+        p_new = mean_node_pressure(grid, P_bar, q_bar, area, total=total)
         done = p_mean is not None and np.max(np.abs(p_new - p_mean)) <= 1e-6 * (1.0 + np.max(np.abs(p_new)))
         p_mean = p_new
         area = grid.area_at(p_mean)
