@@ -259,7 +259,7 @@ def build_cases(patient_yaml, *, vessel_rows=None) -> list[Case]:
         scenario_bcs = tuple(replaced.get(b.node, b) for b in boundaries)
         solver = SolverSettings.from_dict({**base_solver, **(sc["solver"] or {})}, source=src)
         meta = {"patient": p["patient"], "scenario": sc["name"], "description": sc["description"],
-                "patient_description": p["description"], "references": list(p["references"])}
+                "patient_description": p["description"], "references": list(p["references"]), "order": i}
         case = Case(name=f"{p['patient']}/{sc['name']}", network=Network(vessels=vessels),
                     boundaries=scenario_bcs, blood=blood, solver=solver, metadata=meta, source=src)
         cases.append(case.validate())

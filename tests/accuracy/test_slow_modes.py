@@ -29,14 +29,19 @@ from cow_pipeline.solver.start import mean_state
 OPENBF = Path(__file__).resolve().parents[1] / "data" / "openbf"
 
 
-@pytest.fixture(scope="module")
-def circle_of_willis():
+def openbf_at_1mm(name):
+    """An openBF file at the solver's 1 mm spacing and CFL step, probes at the stored times."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        case = load_openbf(OPENBF / "circle_of_willis.yaml")
+        case = load_openbf(OPENBF / name)
     vessels = tuple(replace(v, n_nodes=None) for v in case.network.vessels)
     return case.with_changes(network=Network(vessels=vessels),
                              solver=case.solver.replace(dz_cm=0.1, dt_s=None, probe_sampling="store"))
+
+
+@pytest.fixture(scope="module")
+def circle_of_willis():
+    return openbf_at_1mm("circle_of_willis.yaml")
 
 
 def _changes(case, *, correction, cycles):
@@ -66,12 +71,7 @@ def test_correction_removes_the_slow_mode(circle_of_willis):
 
 @pytest.fixture(scope="module")
 def adan56():
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        case = load_openbf(OPENBF / "adan56.yaml")
-    vessels = tuple(replace(v, n_nodes=None) for v in case.network.vessels)
-    return case.with_changes(network=Network(vessels=vessels),
-                             solver=case.solver.replace(dz_cm=0.1, dt_s=None, probe_sampling="store"))
+    return openbf_at_1mm("adan56.yaml")
 
 
 def _femoral(case, cycles):

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import yaml
 
+from cow_pipeline.analysis.tables import scenario_order
 from cow_pipeline.cases import _auto_outlets, build_cases, network_from_rows
 from cow_pipeline.cli import main
 from cow_pipeline.network import Blood, Friction, Wall
@@ -48,6 +49,21 @@ def test_thesis_compliance_sweep_expands_to_the_product():
             assert (b1.R1_dyn_s_cm5, b1.R2_dyn_s_cm5) == (b0.R1_dyn_s_cm5, b0.R2_dyn_s_cm5)
     assert c.network.vessel("MCA").stenoses == by["mca_stenosis_75"].network.vessel("MCA").stenoses
     assert by["csens_MCA-ar0_Cx0.8"].network.vessel("MCA").stenoses == ()
+
+
+def test_scenario_order_puts_the_control_first():
+    """The control of a report and of sweep.csv: the least stenosed hand-written scenario, the first of
+    equals in patient.yaml (not by name: the tapered vessel's trees sort before its Windkessel), sweeps
+    after the hand-written scenarios."""
+    tapered = sorted(build_cases(TAPERED / "patient.yaml"), key=scenario_order)
+    written = [c.metadata["scenario"] for c in build_cases(TAPERED / "patient.yaml")]
+    assert [c.metadata["scenario"] for c in tapered] == written
+    assert written[0] == "windkessel" and sorted(written)[0] != "windkessel"
+    three = [c.metadata["scenario"] for c in sorted(reversed(build_cases(THREE / "patient.yaml")), key=scenario_order)]
+    assert three[0] == "mca_stenosis_00"
+    first_sweep = min(i for i, n in enumerate(three) if n.startswith("csens_"))
+    assert all(not n.startswith("csens_") for n in three[:first_sweep])
+    assert all(n.startswith("csens_") for n in three[first_sweep:])
 
 
 def test_lists_and_products_of_several_sweeps(tmp_path):

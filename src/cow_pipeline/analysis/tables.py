@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from ..case import Case
 from ..io.results import SimulationRecord
 from .metrics import METRICS, scenario_metrics
 from .wave_intensity import WAVES, site_wave_intensity, wave_summary
@@ -34,6 +35,15 @@ class PatientAnalysis:
     wia: dict  # scenario -> DataFrame
     sweep: pd.DataFrame
     wia_series: dict  # scenario -> DataFrame
+
+
+def scenario_order(case: Case) -> tuple:
+    """How a patient's scenarios are listed, and which is the control (the first): hand-written scenarios
+    before each sweep's, by their largest area reduction, then in patient.yaml's order (metadata
+    `order`; a case file without it comes after), then by name."""
+    meta = case.metadata
+    stenosis = max((s.area_reduction for v in case.network.vessels for s in v.stenoses), default=0.0)
+    return (str(meta.get("sweep", "")), stenosis, meta.get("order", float("inf")), case.name)
 
 
 def position_name(x_cm: float, length_cm: float) -> str:
@@ -97,10 +107,12 @@ def sweep_table(metrics: pd.DataFrame) -> pd.DataFrame:
 
 
 def analyse_patient(records: list[SimulationRecord]) -> PatientAnalysis:
+    records = sorted(records, key=lambda r: scenario_order(r.case))
     metrics = pd.DataFrame([row for rec in records for row in scenario_metrics(rec)])
     wia = {rec.scenario: wia_table(rec) for rec in records}
     return PatientAnalysis(metrics=metrics, wia=wia, sweep=sweep_table(metrics),
                            wia_series={rec.scenario: wia_series(rec) for rec in records})
 
 
-__all__ = ["PatientAnalysis", "analyse_patient", "wia_table", "wia_series", "sweep_table", "record_wave_intensity", "WAVES"]
+__all__ = ["PatientAnalysis", "analyse_patient", "scenario_order", "wia_table", "wia_series", "sweep_table",
+           "record_wave_intensity", "WAVES"]

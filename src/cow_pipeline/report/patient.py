@@ -15,7 +15,7 @@ import pandas as pd
 
 from .. import provenance
 from ..analysis.metrics import METRICS
-from ..analysis.tables import analyse_patient
+from ..analysis.tables import analyse_patient, scenario_order
 from ..errors import InputError
 from ..io.analysis_files import read_metrics
 from ..io.atomic import atomic_dir, atomic_write_text
@@ -130,10 +130,7 @@ def build_patient_report(patient_results: Path, out_file: Path, *, patient_dir: 
         raise InputError("no simulation results (sim/<scenario>/ folders); accepted: a patient's results folder "
                          "as written by the workflow", source=str(patient_results))
     records = [read_simulation(d) for d in sims]
-    # hand-written scenarios first (the control is the least stenosed of them), then each sweep's
-    records.sort(key=lambda r: (str(r.case.metadata.get("sweep", "")),
-                                max((s.area_reduction for v in r.case.network.vessels for s in v.stenoses),
-                                    default=0.0), r.scenario))
+    records.sort(key=lambda r: scenario_order(r.case))  # the control first
     metrics, wia, wia_series = _analysis_tables(patient_results, records)
     order = {r.scenario: i for i, r in enumerate(records)}
     metrics = metrics.sort_values(["scenario"], key=lambda s: s.map(order), kind="stable")
