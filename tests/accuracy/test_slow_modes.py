@@ -111,3 +111,18 @@ def test_adan56_ringing_mode(adan56, monkeypatch):
           f"{r3_slow_only.history[-1][1]:.2e} without")
     assert r3_slow_only.history[-1][1] > 1e-3  # 0.1 %: a fourth cycle
     assert r3.history[-1][1] < r3_slow_only.history[-1][1] / 3
+
+
+def test_sparse_and_dense_modes_agree(adan56, monkeypatch):
+    """ADAN56's 706 states take the shift-invert path; it must find the same kept modes, and project a
+    state change onto them the same way, as the dense decomposition."""
+    sim = Simulation(adan56)
+    args = mean_state(sim.grid, adan56.solver.start_harmonics)
+    sparse = slow_modes(sim.grid, *args)
+    monkeypatch.setattr(slow_modes_module, "DENSE_STATES", 10**6)
+    dense = slow_modes(sim.grid, *args)
+    assert sparse.vectors.shape[0] > 400
+    np.testing.assert_allclose(np.sort_complex(sparse.s), np.sort_complex(dense.s), rtol=1e-9)
+    dz = np.random.default_rng(1).normal(size=sparse.vectors.shape[0])
+    np.testing.assert_allclose(np.real(sparse.vectors @ (sparse.left @ dz)), np.real(dense.vectors @ (dense.left @ dz)),
+                               rtol=1e-6, atol=1e-9)

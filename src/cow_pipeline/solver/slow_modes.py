@@ -40,8 +40,8 @@ Two kinds of mode are left alone:
 * those turning more than MAX_TURNS a cycle. Extrapolating a mode needs its phase over the cycle,
   2 pi f T, to about 0.3 rad; a 2 % error in the lumped model's wave speed shifts that phase by
   2 pi f T x 0.02, which stays below 0.3 rad up to f T = 2.4. Faster ringing would be corrected with the
-  wrong phase. It also keeps out the ladder's own lightly damped modes near its cut-off (60-90 Hz on
-  ADAN56's 2 cm pieces), which the grid does not have.
+  wrong phase. It also keeps out the lightly damped modes near the cut-off of the pieces' ladder
+  (60-90 Hz on ADAN56), an artefact of cutting the vessels into pieces.
 """
 
 from __future__ import annotations
@@ -185,6 +185,12 @@ def _kept(s, T):
     return (np.abs(np.exp(s * T)) > MIN_LAMBDA) & (np.abs(s.imag) * T <= 2 * np.pi * MAX_TURNS)
 
 
+def _dense_modes(J, T):
+    s, V = np.linalg.eig(J)
+    keep = _kept(s, T)
+    return V[:, keep], np.linalg.inv(V)[keep], s[keep]
+
+
 def _modes_near_zero(M, triplets, T):
     """Right eigenvectors, left rows (left @ right = I) and rates of J = M^-1 K for the kept modes."""
     n = M.size
@@ -192,10 +198,8 @@ def _modes_near_zero(M, triplets, T):
     if n <= DENSE_STATES:
         J = np.zeros((n, n))
         np.add.at(J, (r, c), v / M[r])
-        s, V = np.linalg.eig(J)
-        keep = _kept(s, T)
-        return V[:, keep], np.linalg.inv(V)[keep], s[keep]
-    # Every kept mode has |s| below this; shift-invert Arnoldi about s = 0 returns the modes nearest it.
+        return _dense_modes(J, T)
+    # Every kept mode has |s| below `bound`; shift-invert Arnoldi about s = 0 returns the modes nearest it.
     # scipy is imported here, not at the top: most networks take the dense path, and a simulation process
     # of a cohort job then does not pay scipy's import (0.2 s).
     from scipy.sparse import csc_matrix
@@ -209,10 +213,14 @@ def _modes_near_zero(M, triplets, T):
         if np.abs(s).max() > bound or k >= n // 2:
             break
         k *= 2
-    sl, W = eigs(J.T.tocsc(), k=k, sigma=0.0)
+    found_all = np.abs(s).max() > bound  # else the search stopped at n / 2 modes, all slower than the bound
+    s_left, W = eigs(J.T.tocsc(), k=k, sigma=0.0)
     keep = _kept(s, T)
     s, V = s[keep], V[:, keep]
-    match = np.array([np.argmin(np.abs(sl - x)) for x in s])
+    match = np.array([np.argmin(np.abs(s_left - x)) for x in s], dtype=int)
+    if (not found_all or np.any(np.abs(s_left[match] - s) > 1e-6 * np.maximum(1.0, np.abs(s)))
+            or len(set(match.tolist())) < match.size):
+        return _dense_modes(J.toarray(), T)  # not every kept mode found, or a left vector not told apart
     W = W[:, match].T
     W = W / np.sum(W * V.T, axis=1)[:, None]  # w_j' v_j = 1
     return V, W, s
