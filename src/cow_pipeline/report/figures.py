@@ -161,7 +161,9 @@ def scenario_overlays(records, path: Path) -> Path:
     """Midpoint pressure and flow of every vessel, one line per scenario."""
     vessels = records[0].vessel_names
     colours = _scenario_colours([r.scenario for r in records])
-    fig, axes = _row_axes(len(vessels), 2, width=10.0, row_height=1.9)
+    legend_rows = -(-len(records) // 4)
+    # the legend above the axes (in an axes it hides the lines of a one-vessel patient)
+    fig, axes = _row_axes(len(vessels), 2, width=10.0, row_height=1.9, top_in=0.7 + 0.17 * legend_rows)
     for rec in records:
         st = _store_stride(rec)
         for i, name in enumerate(vessels):
@@ -174,10 +176,12 @@ def scenario_overlays(records, path: Path) -> Path:
         axes[i, 1].set_ylabel("q [ml/s]")
         for ax in axes[i]:
             ax.grid(alpha=0.3)
-    axes[0, 1].legend(fontsize=7, loc="upper right", title="scenario", title_fontsize=7)
+    handles, labels = axes[0, 1].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="upper center", ncol=min(4, len(records)), fontsize=7, frameon=False,
+               bbox_to_anchor=(0.5, 1 - 0.42 / fig.get_figheight()))
     for ax in axes[-1]:
         ax.set_xlabel("t [s] (last cycle)")
-    fig.suptitle("Midpoint pressure and flow across scenarios", fontsize=10, y=1 - 0.25 / fig.get_figheight())
+    fig.suptitle("Midpoint pressure and flow across scenarios", fontsize=10, y=1 - 0.15 / fig.get_figheight())
     return _save(fig, path)
 
 
