@@ -61,11 +61,17 @@ def record_wave_intensity(rec: SimulationRecord, probe: int):
                                rec.a_cm2[probe], rec.case.blood.density_g_cm3, rec.sample_dt_s)
 
 
-def wia_table(rec: SimulationRecord) -> pd.DataFrame:
+def site_intensities(rec: SimulationRecord) -> dict:
+    """Separated wave intensity at every probe of a record (probe index -> WaveIntensity), computed once for
+    both WIA tables."""
+    return {k: record_wave_intensity(rec, k) for v in rec.case.network.vessels for k in rec.probes_of(v.name)}
+
+
+def wia_table(rec: SimulationRecord, sites: dict) -> pd.DataFrame:
     rows = []
     for v in rec.case.network.vessels:
         for k in rec.probes_of(v.name):
-            wi = record_wave_intensity(rec, k)
+            wi = sites[k]
             c_model = float(np.mean(wi.c_cm_s))
             for w, s in wave_summary(wi).items():
                 rows.append({"scenario": rec.scenario, "vessel": v.name, "x_cm": float(rec.probe_x_cm[k]),
@@ -75,11 +81,13 @@ def wia_table(rec: SimulationRecord) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def wia_series(rec: SimulationRecord) -> pd.DataFrame:
+def wia_series(rec: SimulationRecord, sites: dict) -> pd.DataFrame:
+    """dI/dt^2 of each wave at every vessel's midpoint probe, one row per sampling interval (every k-th where
+    a site has more than SERIES_MAX_ROWS_PER_SITE)."""
     parts = []
     for name in rec.vessel_names:
         k = rec.midpoint(name)
-        wi = record_wave_intensity(rec, k)
+        wi = sites[k]
         st = max(1, -(-len(wi.t_s) // SERIES_MAX_ROWS_PER_SITE))
         n = len(wi.t_s[::st])
         parts.append(pd.DataFrame({"scenario": rec.scenario, "vessel": name, "x_cm": float(rec.probe_x_cm[k]),
@@ -109,10 +117,11 @@ def sweep_table(metrics: pd.DataFrame) -> pd.DataFrame:
 def analyse_patient(records: list[SimulationRecord]) -> PatientAnalysis:
     records = sorted(records, key=lambda r: scenario_order(r.case))
     metrics = pd.DataFrame([row for rec in records for row in scenario_metrics(rec)])
-    wia = {rec.scenario: wia_table(rec) for rec in records}
-    return PatientAnalysis(metrics=metrics, wia=wia, sweep=sweep_table(metrics),
-                           wia_series={rec.scenario: wia_series(rec) for rec in records})
+    sites = {rec.scenario: site_intensities(rec) for rec in records}
+    return PatientAnalysis(metrics=metrics, wia={r.scenario: wia_table(r, sites[r.scenario]) for r in records},
+                           sweep=sweep_table(metrics),
+                           wia_series={r.scenario: wia_series(r, sites[r.scenario]) for r in records})
 
 
-__all__ = ["PatientAnalysis", "analyse_patient", "scenario_order", "wia_table", "wia_series", "sweep_table",
-           "record_wave_intensity", "WAVES"]
+__all__ = ["PatientAnalysis", "analyse_patient", "scenario_order", "site_intensities", "wia_table", "wia_series",
+           "sweep_table", "record_wave_intensity", "WAVES"]

@@ -307,6 +307,11 @@ class Grid:
         return wall_law.area_from_pressure_array(p, self.A0, self.f, np.repeat(self.seg_law, self.nn),
                                                  np.repeat(self.seg_p0, self.nn), min_stretch=0.2)
 
+    def resistance_per_cm(self, A: np.ndarray, seg) -> np.ndarray:
+        """Viscous resistance per length rho K_R(A) / A^2 [dyn s/cm^6] at areas A of segment(s) `seg` (an
+        index, or one per area): the friction of the kernels' source term, K_R = krc + krs sqrt(A)."""
+        return self.rho * (self.krc[seg] + self.krs[seg] * np.sqrt(A)) / A**2
+
     def wave_speed_at(self, A: np.ndarray) -> np.ndarray:
         """c(A) at every node [cm/s] (physics/wall.py)."""
         law = np.repeat(self.seg_law, self.nn).astype(np.int64)

@@ -106,14 +106,13 @@ def _pieces(grid, vi, q_mean, A_mean, c_mean, state_of, next_row) -> tuple[Vesse
     idx, x = _vessel_nodes(grid, vi)
     seg = np.repeat(np.arange(len(grid.segments)), grid.nn)[idx]
     A, c = A_mean[idx], c_mean[idx]
-    kr = grid.krc[seg] + grid.krs[seg] * np.sqrt(A)
     K = int(min(MAX_PIECES, max(1, round(v.length_cm / PIECE_CM))))
     xs = np.linspace(0.0, v.length_cm, K + 1)
 
     def per_piece(y):
         return np.diff(np.interp(xs, x, _cumulative(x, y)))
 
-    C, L, R = per_piece(A / (grid.rho * c**2)), per_piece(grid.rho / A), per_piece(grid.rho * kr / A**2)
+    C, L, R = per_piece(A / (grid.rho * c**2)), per_piece(grid.rho / A), per_piece(grid.resistance_per_cm(A, seg))
     for sid in grid.seg_of_vessel[vi]:  # stenosis losses, linearised about the mean flow, where they are
         for e, xe in ((2 * sid, grid.segments[sid].x0_cm), (2 * sid + 1, grid.segments[sid].x1_cm)):
             la, lb, _ = grid.end_losses.get(e, (0.0, 0.0, 0.0))
@@ -237,9 +236,9 @@ def slow_modes(grid, q_mean, p_mean) -> SlowModes | None:
     V, W, s = _modes_near_zero(M, triplets, T)
     if s.size == 0:
         return None
+    points = [i for vp in vessels for i in vp.state if i is not None]
     point_C = np.zeros(M.size)
-    for vp in vessels:
-        point_C[[i for i in vp.state if i is not None]] = M[[i for i in vp.state if i is not None]]
+    point_C[points] = M[points]
     return SlowModes(vectors=V, left=W, s=s, lam=np.exp(s * T), vessels=vessels, element_state=element_state,
                      point_C=point_C)
 

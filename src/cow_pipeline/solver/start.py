@@ -36,9 +36,8 @@ def _vessel_lumped(grid, area):
         for sid in grid.seg_of_vessel[vi]:
             o, n = grid.off[sid], grid.nn[sid]
             A = area[o:o + n]
-            kr = grid.krc[sid] + grid.krs[sid] * np.sqrt(A)
             x = grid.x_node[o:o + n]
-            R += rho * np.trapezoid(kr / A**2, x)
+            R += np.trapezoid(grid.resistance_per_cm(A, sid), x)
             L += rho * np.trapezoid(1.0 / A, x)
             ends += [A[0], A[-1]]
         a = b = c = 0.0
@@ -147,8 +146,7 @@ def _segment_cells(grid, sid, p_mean):
     c = wall_law.wave_speed_array(np.ascontiguousarray(A), np.ascontiguousarray(A0), np.ascontiguousarray(f), law,
                                   grid.rho)
     dx = np.diff(grid.x_node[o:o + n])
-    kr = grid.krc[sid] + grid.krs[sid] * np.sqrt(A)
-    return dx, grid.rho * kr / A**2, grid.rho / A, A / (grid.rho * c**2)
+    return dx, grid.resistance_per_cm(A, sid), grid.rho / A, A / (grid.rho * c**2)
 
 
 def _cell_matrices(cells, omega):
@@ -255,8 +253,7 @@ def mean_node_pressure(grid, P_nodes, q_vessels, area, *, total: bool) -> np.nda
         before = 0.0
         for sid in ids:
             o, n = grid.off[sid], grid.nn[sid]
-            A = area[o:o + n]
-            r = grid.rho * (grid.krc[sid] + grid.krs[sid] * np.sqrt(A)) / A**2
+            r = grid.resistance_per_cm(area[o:o + n], sid)
             cum = before + np.concatenate([[0.0], np.cumsum(0.5 * (r[1:] + r[:-1]) * np.diff(grid.x_node[o:o + n]))])
             share.append(cum)
             before = cum[-1]
