@@ -68,25 +68,34 @@ def test_wia_table_has_every_probe_and_wave(results_root):
 
 
 def test_wia_series_is_the_net_intensity_of_the_probe_data(results_root):
-    """At each kept interval the four waves' dI/dt^2 add up to (dP/dt)(dU/dt), computed here from the
-    midpoint probe's own p, q and A; each interval is one forward and one backward wave; the series' peaks
-    are no larger than wia.csv's (every k-th interval kept) and reach them within the decimation."""
+    """The midpoint probe is stored at every solver step here, so a row of wia_series is the mean over a
+    block of intervals. Each row's four waves add up to the block's mean (dP/dt)(dU/dt), computed here from
+    the probe's own p, q and A; forward waves are >= 0, backward ones <= 0; each wave's energy (the
+    integral over the cycle) is wia.csv's; and the peaks are no larger than wia.csv's and reach them within
+    the averaging."""
     rec = read_simulation(results_root / PATIENT.name / "sim" / "mca_stenosis_00")
     series = pd.read_csv(results_root / PATIENT.name / "analysis" / "mca_stenosis_00" / "wia_series.csv")
     peaks = pd.read_csv(results_root / PATIENT.name / "analysis" / "mca_stenosis_00" / "wia.csv")
     assert set(series["vessel"]) == {"ICA", "MCA", "ACA"}
+    waves = ("FCW", "FEW", "BCW", "BEW")
+    cols = [f"{w}_W_m2_s2" for w in waves]
+    dt = rec.sample_dt_s
     for name, g in series.groupby("vessel"):
         k = rec.midpoint(name)
         p, u = rec.p_dyn_cm2[k], rec.q_ml_s[k] / rec.a_cm2[k]
-        i = np.rint(g["t_s"].to_numpy() / rec.sample_dt_s - 0.5).astype(int)  # interval index
-        assert 1 < len(g) <= 2000 and np.all(np.diff(i) > 0)
-        net = (p[i + 1] - p[i]) * (u[i + 1] - u[i]) / rec.sample_dt_s**2 * 1e-3  # W/m^2/s^2
-        cols = [f"{w}_W_m2_s2" for w in ("FCW", "FEW", "BCW", "BEW")]
-        np.testing.assert_allclose(g[cols].sum(axis=1), net, rtol=1e-4, atol=1e-5 * np.abs(net).max())
-        assert ((g[cols[:2]] != 0).sum(axis=1) <= 1).all() and ((g[cols[2:]] != 0).sum(axis=1) <= 1).all()
+        net = np.diff(p) * np.diff(u) / dt**2 * 1e-3  # W/m^2/s^2, one per interval
+        assert 1 < len(g) <= 2000 < net.size  # blocks of intervals
+        block = int(round((g["t_s"].iloc[1] - g["t_s"].iloc[0]) / dt))
+        starts = np.arange(0, net.size, block)
+        assert len(g) == starts.size
+        counts = np.diff(np.append(starts, net.size))
+        np.testing.assert_allclose(g[cols].sum(axis=1), np.add.reduceat(net, starts) / counts, rtol=1e-4,
+                                   atol=1e-5 * np.abs(net).max())
         assert (g[cols[:2]] >= 0).all().all() and (g[cols[2:]] <= 0).all().all()
         mid = peaks[(peaks["vessel"] == name) & (peaks["position"] == "mid")].set_index("wave")
-        for w, c in zip(("FCW", "FEW", "BCW", "BEW"), cols):
+        for w, c in zip(waves, cols):
+            energy = np.sum(g[c].to_numpy() * counts * dt)
+            assert energy == pytest.approx(mid.loc[w, "energy_J_m2_s2"], rel=1e-4, abs=1e-6 * abs(energy) + 1e-12)
             top = np.abs(mid.loc[w, "peak_W_m2_s2"])
             assert np.abs(g[c]).max() <= top * (1 + 1e-5)
             assert np.abs(g[c]).max() >= 0.5 * top  # a peak spans many solver steps

@@ -24,8 +24,8 @@ from .metrics import METRICS, scenario_metrics
 from .wave_intensity import WAVES, site_wave_intensity, wave_summary
 
 SWEEP_METRICS = tuple(m.name for m in METRICS if not m.name.startswith("stenosis_"))
-# wia_series keeps every k-th interval where a site has more: a probe stored at every solver step has
-# ~70 000 intervals per cycle, which only blur a drawn line and make a 100 MB table
+# wia_series averages blocks of intervals where a site has more: a probe stored at every solver step has
+# ~70 000 intervals per cycle, whose step-to-step jitter (a few %) only blurs a drawn line, in a 100 MB table
 SERIES_MAX_ROWS_PER_SITE = 2000
 
 
@@ -82,18 +82,25 @@ def wia_table(rec: SimulationRecord, sites: dict) -> pd.DataFrame:
 
 
 def wia_series(rec: SimulationRecord, sites: dict) -> pd.DataFrame:
-    """dI/dt^2 of each wave at every vessel's midpoint probe, one row per sampling interval (every k-th where
-    a site has more than SERIES_MAX_ROWS_PER_SITE)."""
+    """dI/dt^2 of each wave at every vessel's midpoint probe, one row per sampling interval; where a site
+    has more than SERIES_MAX_ROWS_PER_SITE intervals, one row per block of k of them with their mean
+    (t_s the block's mean time), so that each wave's energy, the integral of dI/dt^2, stays that of
+    wia.csv."""
     parts = []
     for name in rec.vessel_names:
         k = rec.midpoint(name)
         wi = sites[k]
-        st = max(1, -(-len(wi.t_s) // SERIES_MAX_ROWS_PER_SITE))
-        n = len(wi.t_s[::st])
+        n = len(wi.t_s)
+        starts = np.arange(0, n, max(1, -(-n // SERIES_MAX_ROWS_PER_SITE)))
+        counts = np.diff(np.append(starts, n))
+
+        def block_mean(y):
+            return np.add.reduceat(y, starts) / counts
+
         parts.append(pd.DataFrame({"scenario": rec.scenario, "vessel": name, "x_cm": float(rec.probe_x_cm[k]),
-                                   "t_s": wi.t_s[::st],
-                                   **{f"{w}_W_m2_s2": wi.wave_series(w)[::st] * wi.per_dt2 for w in WAVES}},
-                                  index=pd.RangeIndex(n)))
+                                   "t_s": block_mean(wi.t_s),
+                                   **{f"{w}_W_m2_s2": block_mean(wi.wave_series(w)) * wi.per_dt2 for w in WAVES}},
+                                  index=pd.RangeIndex(starts.size)))
     return pd.concat(parts, ignore_index=True)
 
 

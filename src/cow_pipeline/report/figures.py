@@ -225,8 +225,12 @@ def wave_intensity_grid(records, wia_series: dict, path: Path) -> Path:
     handles, labels = axes[0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=7.5, frameon=False)
     # two lines: on a two-scenario patient the figure is only 8 inches wide
+    first = sites[0][vessels[0]]["t_s"].to_numpy()
+    drawn_ms = (first[1] - first[0]) * 1e3 if first.size > 1 else records[0].sample_dt_s * 1e3
+    sampling = f"from samples every {records[0].sample_dt_s * 1e3:.3g} ms" + (
+        f", drawn as means over {drawn_ms:.2g} ms" if drawn_ms > 1.5e3 * records[0].sample_dt_s else "")
     fig.suptitle("Separated wave intensity at the vessel midpoints (forward dI+ > 0, backward dI- < 0)\n"
-                 f"sampled every {records[0].sample_dt_s * 1e3:.3g} ms; scenarios side by side", fontsize=9,
+                 f"{sampling}; scenarios side by side", fontsize=9,
                  y=1 - 0.15 / fig.get_figheight())
     return _save(fig, path)
 
