@@ -1,4 +1,6 @@
 # cow_pipeline workflow: `snakemake --cores 2` runs every patient in config/config.yaml's patients_dir.
+# A patient folder's own Snakefile (`cow-pipeline new-patient`) loads this one as a module with config
+# patient_dir: "." (the configfile below is then skipped; validate and include paths are relative to here).
 # Stages are rules in workflow/rules/*.smk; each rule is a thin call to the `cow-pipeline` CLI.
 from snakemake.utils import min_version, validate
 

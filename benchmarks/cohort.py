@@ -1,6 +1,6 @@
 """A cohort from segmentation to cohort report: 100 patients x 5 scenarios through `snakemake --cores 2`.
 
-    python benchmarks/cohort.py [--patients 100] [--scenarios 5] [--cores 2] [--workdir DIR]
+    python benchmarks/cohort.py [--patients 100] [--scenarios 5] [--cores 2] [--workdir DIR] [--whole-brain]
 
 Every patient is the TopCoW CT ROI label map (topcow_ct_roi_003: TopCoW challenge, Yang et al. 2023,
 data/patients/topcow_ct_roi_003/) under its own name, with that folder's inflow and boundary conditions
@@ -10,7 +10,8 @@ patient's cases in one process), analyse, report, cohort. Printed: the wall time
 CPU and wall seconds of each stage's jobs (Snakemake's benchmark files, results/<patient>/benchmarks/),
 the solver's own time inside the simulation jobs (summary.json wall_time_s), the CPU time of Snakemake's
 own process, and the machine's load (other users' processes share the cores and lengthen the jobs' wall
-times, not their CPU times). Issue 8's target: under 15 minutes on 2 cores.
+times, not their CPU times). Issue 8's target: under 15 minutes on 2 cores. `--whole-brain`: a cohort of whole-brain arterial
+trees instead (the bundled BraVa subjects in turn, data/patients/brava_*, one baseline scenario each).
 """
 
 from __future__ import annotations
@@ -33,6 +34,26 @@ ROOT = Path(__file__).resolve().parents[1]
 SOURCE = ROOT / "data" / "patients" / "topcow_ct_roi_003"
 STAGES = ("check", "geometry", "cases", "simulate", "analyse", "report", "cohort")
 STENOSES = (0.25, 0.50, 0.75, 0.90)
+
+
+WHOLE_BRAIN = (ROOT / "data" / "patients" / "brava_bg0003", ROOT / "data" / "patients" / "brava_bg0002")
+
+
+def build_whole_brain_cohort(workdir: Path, n_patients: int) -> list[str]:
+    """n_patients whole-brain trees, the bundled BraVa subjects in turn (data/patients/brava_*: Wright et al.
+    2013), each with its own patient.yaml (inflow by anatomy, automatic outlets, one baseline scenario)."""
+    ids = []
+    for i in range(n_patients):
+        src = WHOLE_BRAIN[i % len(WHOLE_BRAIN)]
+        pid = f"{src.name}_{i + 1:03d}"
+        folder = workdir / "patients" / pid
+        shutil.copytree(src, folder)
+        p = yaml.safe_load((folder / "patient.yaml").read_text())
+        (folder / "patient.yaml").write_text(yaml.safe_dump({**p, "patient": pid}, sort_keys=False))
+        ids.append(pid)
+    (workdir / "config").mkdir()
+    (workdir / "config" / "config.yaml").write_text("patients_dir: patients\nresults_dir: results\n")
+    return ids
 
 
 def build_cohort(workdir: Path, n_patients: int, n_scenarios: int) -> list[str]:
@@ -92,6 +113,9 @@ def main() -> int:
     ap.add_argument("--scenarios", type=int, default=5)
     ap.add_argument("--cores", type=int, default=2)
     ap.add_argument("--workdir", type=Path, help="build and run here (default: a temporary folder, removed)")
+    ap.add_argument("--whole-brain", action="store_true",
+                    help="whole-brain BraVa trees (data/patients/brava_*, one baseline scenario each) instead of "
+                         "the TopCoW label map; --scenarios is then ignored")
     args = ap.parse_args()
     snakemake = Path(sys.executable).with_name("snakemake")
     tmp = None
@@ -104,9 +128,14 @@ def main() -> int:
             sys.exit(f"{workdir} is not empty; give a new or empty folder")
         workdir.mkdir(parents=True, exist_ok=True)
     try:
-        ids = build_cohort(workdir, args.patients, args.scenarios)
-        print(f"cohort: {len(ids)} patients x {args.scenarios} scenarios ({len(ids) * args.scenarios} cases), "
-              f"TopCoW CT ROI 003 label map each; snakemake --cores {args.cores} in {workdir}", flush=True)
+        if args.whole_brain:
+            ids = build_whole_brain_cohort(workdir, args.patients)
+            print(f"cohort: {len(ids)} whole-brain trees (BraVa BG0003 and BG0002 in turn), one scenario each; "
+                  f"snakemake --cores {args.cores} in {workdir}", flush=True)
+        else:
+            ids = build_cohort(workdir, args.patients, args.scenarios)
+            print(f"cohort: {len(ids)} patients x {args.scenarios} scenarios ({len(ids) * args.scenarios} cases), "
+                  f"TopCoW CT ROI 003 label map each; snakemake --cores {args.cores} in {workdir}", flush=True)
         load0 = os.getloadavg()[0]
         t0 = time.perf_counter()
         cmd = [str(snakemake), "--snakefile", str(ROOT / "Snakefile"), "--directory", str(workdir), "--cores",

@@ -152,6 +152,15 @@ def cmd_geometry(args) -> int:
     return 0
 
 
+def cmd_new_patient(args) -> int:
+    from .new_patient import new_patient
+
+    out = new_patient(Path(args.input), Path(args.out))
+    print(f"wrote {out}/ (patient.yaml, README.md, inflow.csv, Snakefile and the input); run it with: "
+          f"cd {out} && snakemake --cores 2")
+    return 0
+
+
 def cmd_analyse(args) -> int:
     from .analysis.tables import analyse_patient
     from .io.analysis_files import write_analysis
@@ -226,6 +235,11 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--out", required=True, help="output folder")
     g.add_argument("--patient", help="patient.yaml (labels, inlet choice)")
     g.set_defaults(func=cmd_geometry)
+    n = sub.add_parser("new-patient", help="a patient folder for one segmentation, with defaults that name no vessel")
+    n.add_argument("input", help="label map, surface, centerlines (.vtp, .swc, Slicer markups), network.json or "
+                                 "vessel table")
+    n.add_argument("--out", required=True, help="the patient folder to write (new or empty; its name is the patient id)")
+    n.set_defaults(func=cmd_new_patient)
     a = sub.add_parser("analyse", help="wave intensity, metrics and sweep tables of simulation results")
     a.add_argument("sim_dirs", nargs="+", metavar="SIM_DIR", help="result folders sim/<scenario>/ of one patient")
     a.add_argument("--out", required=True, help="output folder (metrics.csv, sweep.csv, <scenario>/{wia,wia_series}.csv)")

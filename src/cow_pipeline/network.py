@@ -17,18 +17,26 @@ from typing import Mapping
 from .errors import InputError
 from .params import Param, parse_block
 from .physics import wall as wall_law
+from .units import MMHG_DYN_CM2
+
+# Shared reasons for ranges (each declaration below states its own bounds)
+EH_WHY = ("E h / r0 of arteries is 1e5-1e7 dyn/cm^2, Olufsen 2000's fit has k1 2e7 and k3 8.65e5; 1e9 is a "
+          "hundred times the stiffest")
+RADIUS_CM = (1.0e-3, 5.0)
+RADIUS_WHY = ("from 10 um, an arteriole, where angiography resolves 0.1 mm, to 5 cm, the widest aortic aneurysms "
+              "being 10 cm across")
 
 # --------------------------------------------------------------------------------------------
 # Blood
 BLOOD_SPEC = (
-    Param(name="density_g_cm3", unit="g/cm^3", default=1.06, check="positive", doc="blood density rho (thesis 2.3)"),
-    Param(
-        name="viscosity_g_cm_s",
-        unit="g/(cm s)",
-        default=0.0488,
-        check="positive",
-        doc="dynamic viscosity mu; default gives nu = 0.046 cm^2/s (Olufsen 2000)",
-    ),
+    Param(name="density_g_cm3", unit="g/cm^3", default=1.06, check="positive", range=(0.9, 1.2),
+          why="plasma 1.025, whole blood 1.04-1.07 at any haematocrit, water 1.0, the water-glycerol blood "
+              "analogues of flow phantoms about 1.1",
+          doc="blood density rho (thesis 2.3)"),
+    Param(name="viscosity_g_cm_s", unit="g/(cm s)", default=0.0488, check="positive", range=(1.0e-6, 10.0),
+          why="blood 0.03-0.05, plasma 0.012, water 0.01; down to 1e-6 for the practically inviscid fluid of wave "
+              "tests, up to 10: the Womersley-number-0.5 test fluid is 2.1",
+          doc="dynamic viscosity mu; default gives nu = 0.046 cm^2/s (Olufsen 2000)"),
 )
 
 
@@ -55,11 +63,18 @@ WALL_SPEC = (
     Param(name="stiffness", unit="-", default="olufsen_fit", kind=str, choices=wall_law.STIFFNESS_MODELS,
           doc="how E h / r0 is found: 'olufsen_fit' k1 exp(k2 r0) + k3; 'constant_Eh' from E_dyn_cm2 and "
               "h_cm; 'openbf_thickness' E_dyn_cm2 with h = r0 (0.2802 exp(-505.3 r0[m]) + 0.1324 exp(-11.14 r0[m]))"),
-    Param(name="k1_dyn_cm2", unit="dyn/cm^2", default=2.0e7, doc="Olufsen fit k1"),
-    Param(name="k2_per_cm", unit="1/cm", default=-22.53, doc="Olufsen fit k2"),
-    Param(name="k3_dyn_cm2", unit="dyn/cm^2", default=8.65e5, doc="Olufsen fit k3"),
-    Param(name="E_dyn_cm2", unit="dyn/cm^2", default=None, doc="Young's modulus (constant_Eh, openbf_thickness)"),
-    Param(name="h_cm", unit="cm", default=None, doc="wall thickness (constant_Eh)"),
+    Param(name="k1_dyn_cm2", unit="dyn/cm^2", default=2.0e7, range=(0.0, 1.0e9), why=EH_WHY, doc="Olufsen fit k1"),
+    Param(name="k2_per_cm", unit="1/cm", default=-22.53, range=(-1000.0, 0.0),
+          why="E h / r0 falls with the radius, Olufsen 2000: -22.53; at -1000 the k1 term is gone within 50 um",
+          doc="Olufsen fit k2"),
+    Param(name="k3_dyn_cm2", unit="dyn/cm^2", default=8.65e5, range=(0.0, 1.0e9), why=EH_WHY, doc="Olufsen fit k3"),
+    Param(name="E_dyn_cm2", unit="dyn/cm^2", default=None, range=(1.0e4, 1.0e9),
+          why="arterial walls are 0.1-10 MPa = 1e6-1e8 dyn/cm^2, the openBF networks' 0.2-1.6 MPa; from 1 kPa, a "
+              "collapsible tube, to 100 MPa, beyond calcified tissue",
+          doc="Young's modulus (constant_Eh, openbf_thickness)"),
+    Param(name="h_cm", unit="cm", default=None, range=(1.0e-4, 1.0),
+          why="cerebral arteries 0.02-0.05 cm, the aorta about 0.2 cm; 1 um to 1 cm",
+          doc="wall thickness (constant_Eh)"),
 )
 
 
@@ -98,8 +113,12 @@ FRICTION_SPEC = (
     Param(name="profile", unit="-", default="boundary_layer", kind=str, choices=("boundary_layer", "power_law"),
           doc="velocity profile for wall friction: thesis boundary layer -2 pi nu q r/(delta A) or power law "
               "-2 (gamma+2) pi nu q / A"),
-    Param(name="gamma", unit="-", default=9.0, check="positive", doc="power-law exponent (2 = Poiseuille)"),
-    Param(name="delta_cm", unit="cm", default=None,
+    Param(name="gamma", unit="-", default=9.0, check="positive", range=(1.0, 100.0),
+          why="2 is Poiseuille's parabola, 9 the blunt profile of Alastruey/openBF; below 1 the profile would be "
+              "more peaked than a parabola, above 100 it is a plug",
+          doc="power-law exponent (2 = Poiseuille)"),
+    Param(name="delta_cm", unit="cm", default=None, range=(1.0e-4, 10.0),
+          why="sqrt(nu T / (2 pi)) is 0.09 cm for blood at 1.1 s; 10 cm is wider than any artery",
           doc="boundary-layer thickness; default sqrt(nu T / (2 pi)) with T the inflow period"),
 )
 
@@ -128,8 +147,12 @@ STENOSIS_SPEC = (
     Param(name="area_reduction", unit="-", check="fraction", doc="1 - As/Ap, 0 <= s < 1"),
     Param(name="length_fraction", unit="-", default=0.25, check="unit_interval",
           doc="lesion length Ls as a fraction of the vessel length (thesis 6.4: 25 %)"),
-    Param(name="Kt", unit="-", default=1.52, check="nonnegative", doc="turbulent loss coefficient (Young-Tsai)"),
-    Param(name="Ku", unit="-", default=1.2, check="nonnegative", doc="inertance coefficient (Young-Tsai)"),
+    Param(name="Kt", unit="-", default=1.52, check="nonnegative", range=(0.0, 20.0),
+          why="Young and Tsai 1973 measured 1.52 on their models; 20 is more than ten times that",
+          doc="turbulent loss coefficient (Young-Tsai)"),
+    Param(name="Ku", unit="-", default=1.2, check="nonnegative", range=(0.0, 20.0),
+          why="Young and Tsai 1973 measured 1.2; 20 is more than ten times that",
+          doc="inertance coefficient (Young-Tsai)"),
 )
 
 
@@ -156,13 +179,21 @@ VESSEL_SPEC = (
     Param(name="name", unit="-", kind=str, doc="unique vessel name"),
     Param(name="from", unit="-", kind=str, doc="node id at x = 0"),
     Param(name="to", unit="-", kind=str, doc="node id at x = L"),
-    Param(name="length_cm", unit="cm", check="positive", doc="centerline length L"),
-    Param(name="r_proximal_cm", unit="cm", check="positive", doc="undeformed radius at x = 0"),
-    Param(name="r_distal_cm", unit="cm", default=None, doc="undeformed radius at x = L (default: r_proximal)"),
+    Param(name="length_cm", unit="cm", check="positive", range=(1.0e-3, 300.0),
+          why="from 10 um, far below the 0.2-1 mm voxels of clinical angiography, to 3 m, twice an adult's longest "
+              "arterial path, heart to foot",
+          doc="centerline length L"),
+    Param(name="r_proximal_cm", unit="cm", check="positive", range=RADIUS_CM, why=RADIUS_WHY,
+          doc="undeformed radius at x = 0"),
+    Param(name="r_distal_cm", unit="cm", default=None, check="positive", range=RADIUS_CM, why=RADIUS_WHY,
+          doc="undeformed radius at x = L (default: r_proximal)"),
     Param(name="taper", unit="-", default="exponential", kind=str, choices=("exponential", "linear"),
           doc="radius profile: r0(x) = r_p exp(-k x), k = ln(r_p/r_d)/L (thesis 2.11), or linear"),
     Param(name="label", unit="-", default="", kind=str, doc="anatomical label (e.g. R-MCA)"),
-    Param(name="p0_dyn_cm2", unit="dyn/cm^2", default=0.0, doc="reference pressure at which A = A0"),
+    Param(name="p0_dyn_cm2", unit="dyn/cm^2", default=0.0, range=(-50.0 * MMHG_DYN_CM2, 300.0 * MMHG_DYN_CM2),
+          why="-50 to 300 mmHg: the pressure at which the radius was measured, 0 in the thesis, a mean arterial "
+              "pressure such as the openBF networks' 75 mmHg",
+          doc="reference pressure at which A = A0"),
     Param(name="wall", unit="-", default=None, kind=dict, doc="wall block (see Wall); default: case wall"),
     Param(name="friction", unit="-", default=None, kind=dict, doc="friction block; default: case friction"),
     Param(name="stenoses", unit="-", default=(), kind=list, doc="list of stenosis blocks"),

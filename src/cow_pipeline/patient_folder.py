@@ -23,7 +23,7 @@ from .errors import InputError
 
 PATIENT_FILE = "patient.yaml"
 SEGMENTATION_SUFFIXES = (".nii", ".nii.gz", ".nrrd", ".nhdr", ".mha", ".mhd", ".stl", ".vtp", ".vtk", ".ply", ".obj",
-                         ".mrk.json")
+                         ".mrk.json", ".swc")
 SCENARIO_NAME = re.compile(r"^[A-Za-z0-9_.-]+$")
 PROVENANCE_FORMAT = "cow_pipeline.provenance/1"
 
@@ -38,12 +38,44 @@ class PatientPlan:
     scenarios: tuple  # names, hand-written ones first, then the sweeps' (file names of the cases)
 
 
+# files of a patient folder that no result depends on: its description, the Snakefile that
+# `cow-pipeline new-patient` writes so that `snakemake` runs the folder on its own (docs/contracts.md), and
+# logs (`snakemake --cores 2 > run.log` in the folder must not make the next run redo everything)
+NOT_INPUTS = ("README.md", "Snakefile")
+NOT_INPUT_SUFFIXES = (".log",)
+
+
 def input_files(folder) -> list[Path]:
-    """The files a patient's results depend on: everything in the folder except hidden files and README.md."""
+    """The files a patient's results depend on: every file in the folder except hidden ones, README.md, the
+    folder's Snakefile and *.log, plus the files of the sub-folder `geometry:` names (a Slicer markups folder).
+
+    No other sub-folder is an input: a patient folder run on its own keeps its results/ (and Snakemake its
+    .snakemake/) inside it, and hashing those would change the inputs with every run."""
     folder = Path(folder)
     if not folder.is_dir():
         return []
-    return sorted(p for p in folder.iterdir() if p.is_file() and not p.name.startswith(".") and p.name != "README.md")
+    files = [p for p in folder.iterdir() if p.is_file() and not p.name.startswith(".") and p.name not in NOT_INPUTS
+             and not p.name.endswith(NOT_INPUT_SUFFIXES)]
+    sub = _geometry_folder(folder)
+    if sub is not None:
+        files += [p for p in sub.rglob("*")
+                  if p.is_file() and not any(part.startswith(".") for part in p.relative_to(sub).parts)]
+    return sorted(files)
+
+
+def _geometry_folder(folder: Path) -> Path | None:
+    """The sub-folder patient.yaml's `geometry:` names, if it names one inside the folder (else None; a
+    patient.yaml that cannot be read is plan_patient's to report)."""
+    try:
+        d = yaml.safe_load((folder / PATIENT_FILE).read_text())
+    except (OSError, UnicodeDecodeError, yaml.YAMLError):
+        return None
+    name = d.get("geometry") if isinstance(d, dict) else None
+    if not isinstance(name, str) or not name.strip():
+        return None
+    sub = folder / name
+    inside = sub.resolve() != folder.resolve() and folder.resolve() in sub.resolve().parents
+    return sub if inside and sub.is_dir() else None
 
 
 def segmentation_files(folder) -> list[Path]:
@@ -65,12 +97,13 @@ def _read_yaml(path: Path) -> dict:
     return d
 
 
-def _named_file(folder: Path, name, src: str, field: str) -> Path:
+def _named_file(folder: Path, name, src: str, field: str, *, folder_ok: bool = False) -> Path:
     path = folder / str(name)
-    if not path.is_file():
+    if not (path.is_file() or (folder_ok and path.is_dir())):
         present = ", ".join(p.name for p in input_files(folder)) or "none"
+        what = "a file (or a folder of Slicer *.mrk.json curves)" if folder_ok else "a file"
         raise InputError(f"file '{name}' does not exist in {folder} (files there: {present}); accepted: the name "
-                         "of a file in the patient's folder", source=src, field=field)
+                         f"of {what} in the patient's folder", source=src, field=field)
     return path
 
 
@@ -114,7 +147,7 @@ def plan_patient(folder) -> PatientPlan:
     p = load_patient(yml)  # every top-level key checked: unknown, missing and mistyped keys are named
     for key in ("vessel_table", "network_json", "geometry"):
         if p[key]:
-            _named_file(folder, p[key], src, key)
+            _named_file(folder, p[key], src, key, folder_ok=key == "geometry")
     for i, inlet in enumerate(p["inlets"]):
         if isinstance(inlet, dict) and inlet.get("waveform_csv"):
             _named_file(folder, inlet["waveform_csv"], src, f"inlets[{i}].waveform_csv")

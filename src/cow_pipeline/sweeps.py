@@ -29,10 +29,12 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+import math
 
 from .errors import InputError
-from .network import STENOSIS_SPEC, Network, Stenosis
+from .network import STENOSIS_SPEC, WALL_SPEC, Network, Stenosis, Wall
 from .params import Param, parse_block
+from .physics.boundary import boundary_from_dict
 
 MAX_SCENARIOS = 1000
 
@@ -71,8 +73,13 @@ class _Axis:
         if d[other] is not None:
             raise InputError(f"a {self.kind} axis takes '{want}', not '{other}'", source=src, field=f"{block}.{other}")
         steps = d[want]
-        if not steps or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in steps):
-            raise InputError(f"'{want}' must be a non-empty list of numbers", source=src, field=f"{block}.{want}")
+        if not steps or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+                                for v in steps):
+            raise InputError(f"'{want}' must be a non-empty list of finite numbers, got {steps!r}", source=src,
+                             field=f"{block}.{want}")
+        if want == "factors" and not all(v > 0 for v in steps):
+            raise InputError(f"factors must be positive (a parameter scaled by zero or a negative number is no "
+                             f"longer the model), got {steps!r}", source=src, field=f"{block}.factors")
         self.steps = [float(v) for v in steps]
         vessels = {v.name: v for v in case.network.vessels}
         if self.kind == "stenosis":
@@ -110,6 +117,11 @@ class _Axis:
                     names = [f.name for f in dataclasses.fields(b) if isinstance(getattr(b, f.name), float)]
                     raise InputError(f"outlet '{b.node}' ({b.kind}) has no parameter {self.parameter!r}; accepted: "
                                      f"{', '.join(names)}", source=src, field=f"{block}.parameter")
+            for b in outlets:  # each scaled outlet checked against its declaration (ranges included)
+                if b.node in self.nodes:
+                    for k, f in enumerate(self.steps):
+                        boundary_from_dict({**b.to_dict(), self.parameter: getattr(b, self.parameter) * f},
+                                           source=src, block=f"{block}.factors[{k}]")
             self.name_part = [f"{self.label}x{_fmt(v)}" for v in self.steps]
         else:
             if self.parameter != "stiffness":
@@ -120,6 +132,11 @@ class _Axis:
                 raise InputError(f"no vessel named {target!r}; accepted: 'all' or {', '.join(vessels)}", source=src,
                                  field=f"{block}.wall")
             self.vessels = list(vessels) if target == "all" else [target]
+            for name in self.vessels:  # each scaled wall checked against WALL_SPEC (ranges included)
+                for k, f in enumerate(self.steps):
+                    w = scaled_wall(vessels[name].wall, f)
+                    Wall.from_dict({p.name: getattr(w, p.name) for p in WALL_SPEC}, source=src,
+                                   block=f"{block}.factors[{k}]")
             self.name_part = [f"{self.label}x{_fmt(v)}" for v in self.steps]
 
     def _stenosis(self, value) -> Stenosis:

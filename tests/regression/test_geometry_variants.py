@@ -22,9 +22,15 @@ import pytest
 import vmtk  # noqa: E402,F401  (a missing geometry dependency must fail, not skip)
 from scipy import ndimage  # noqa: E402
 
+from cow_pipeline.cases import build_cases  # noqa: E402
+from cow_pipeline.errors import InputError  # noqa: E402
 from cow_pipeline.geometry import pipeline  # noqa: E402
+from cow_pipeline.io.vessel_table import rows_from_network  # noqa: E402
+from cow_pipeline.physics.boundary import FlowInlet  # noqa: E402
 from cow_pipeline.io.labelmap import TOPCOW_LABELS, LabelMap, read_labelmap  # noqa: E402
 from cow_pipeline.io.network_json import network_dict  # noqa: E402
+
+from tests.conftest import PATIENTS  # noqa: E402
 
 from .test_geometry_real import CUBE, DATA, _contact, _steps  # noqa: E402
 
@@ -236,3 +242,44 @@ def test_variant_anatomy(maps, variant):
     # "duplicate vessel name")
     net = network_dict(res.nodes, res.vessels, source=variant)
     assert [v["name"] for v in net["vessels"]] == [v["name"] for v in res.vessels]
+    if variant not in NO_INLET_LABEL:
+        check_bundled_set_up_runs(which, net)
+
+
+# variants with a separate system whose inlet has no inlet label (R-ICA, L-ICA, BA): the distal L-MCA piece;
+# the CT patient's left ACA (it has no left A1) cut off by a missing AComm; the right A2 cut off by a missing
+# right A1. Where their blood comes from is not in the image: the set-up must say (test below)
+NO_INLET_LABEL = {"mr_l_mca_in_two": "L-MCA", "ct_no_acomm": "L-ACA", "ct_no_r_a1": "R-A2"}
+
+
+# the bundled TopCoW patients' set-up, as written, with no edit: inlets named by label (issue 13: a new
+# TopCoW patient used to stop at `cases` because inlets had to name pieces such as R-ICA-1)
+BUNDLED = {"ct": PATIENTS / "topcow_ct_roi_003" / "patient.yaml", "mr": PATIENTS / "topcow_mr_roi_003" / "patient.yaml"}
+BUNDLED_MEAN_ML_S = {"R-ICA": 5.18, "L-ICA": 5.06, "BA": 2.77}  # the yaml's Tanaka et al. 2006 means
+
+
+def check_bundled_set_up_runs(which, net):
+    """Every inlet node of every system gets the inflow of its label, as the bundled yaml gives it."""
+    cases = build_cases(BUNDLED[which], vessel_rows=rows_from_network(net))
+    kinds = {n["id"]: n["kind"] for n in net["nodes"]}
+    label_at = {v["from"]: v["label"] for v in net["vessels"]}
+    flows = {b.node: b.mean_flow() for b in cases[0].boundaries if isinstance(b, FlowInlet)}
+    assert set(flows) == {n for n, k in kinds.items() if k == "inlet"}
+    for node, q in flows.items():
+        assert q == pytest.approx(BUNDLED_MEAN_ML_S[label_at[node]], rel=1e-9), (node, label_at[node])
+
+
+@pytest.mark.parametrize("variant", sorted(NO_INLET_LABEL))
+def test_a_piece_without_an_inlet_label_is_named(maps, variant):
+    """A separate system whose inlet carries no inlet label: the bundled set-up cannot give it a flow, and
+    the message names the vessel left without (exit 2 at `cases`, not a wrong flow)."""
+    which, edit, _, _ = VARIANTS[variant]
+    base = maps[which]
+    lm = LabelMap(labels=edit(base.labels), spacing=base.spacing, origin=base.origin, direction=base.direction,
+                  source=variant, topcow=True)
+    res = pipeline.from_labelmap(lm)
+    net = network_dict(res.nodes, res.vessels, source=variant)
+    with pytest.raises(InputError) as e:
+        build_cases(BUNDLED[which], vessel_rows=rows_from_network(net))
+    msg = str(e.value)
+    assert f"(vessel '{NO_INLET_LABEL[variant]}" in msg and "no positive mean inflow" in msg, msg

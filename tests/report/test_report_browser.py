@@ -44,6 +44,9 @@ def browser(tmp_path_factory):
     drv.execute_cdp_cmd("Network.enable", {})
     drv.execute_cdp_cmd("Network.emulateNetworkConditions", {"offline": True, "latency": 0, "downloadThroughput": 0,
                                                              "uploadThroughput": 0})
+    # a new Chromium opens its own new-tab page (chrome://new-tab-page/..., loaded from the browser itself);
+    # leave it for a blank page before any report, so that its requests are not counted as the report's
+    drv.get("about:blank")
     yield drv
     drv.quit()
 
@@ -80,7 +83,8 @@ def assert_offline_page(res):
     for alt, complete, w, h in res["images"]:
         assert complete and w > 0 and h > 0, f"image '{alt}' did not load"
     assert res["console"] == [], res["console"]
-    outside = [u for u in res["requests"] if not u.startswith(("file://", "data:"))]
+    # chrome:// pages are the browser's own (served from its binary, never the network)
+    outside = [u for u in res["requests"] if not u.startswith(("file://", "data:", "chrome://"))]
     assert outside == [], outside
 
 

@@ -84,7 +84,9 @@ def test_blow_up_names_the_vessel(tmp_path):
     d["vessels"][0]["name"] = "tiny"
     d["vessels"][0]["r_proximal_cm"] = d["vessels"][0]["r_distal_cm"] = 0.05
     d["boundaries"][0]["waveform"] = {"kind": "fourier", "period_s": 1.0, "a": [0.0, 400.0], "b": [0.0]}
-    d["solver"] = {"dz_cm": 0.1, "start": "rest"}
+    # 400 ml/s through a 1 mm tube would need 3e6 steps per cycle, which the step limit refuses before the
+    # run (test_fuzz_inputs.py); the limit is raised here so that the blow-up itself is what stops it
+    d["solver"] = {"dz_cm": 0.1, "start": "rest", "max_steps_per_cycle": 10**7}
     out = tmp_path / "sim"
     proc = run(["simulate", write_case(tmp_path, d), "--out", out])
     assert_clean_failure(proc, out, "numerical failure", "'tiny'", "t = ")

@@ -13,7 +13,18 @@ from cow_pipeline.patient_folder import input_files, plan_patient
 # The CLI of the environment snakemake runs in (the project's .venv under `make demo`).
 COW = f'"{sys.executable}" -m cow_pipeline'
 
-PATIENTS_DIR = os.path.normpath(config["patients_dir"])
+# patient_dir: one patient folder run on its own (the Snakefile `cow-pipeline new-patient` writes into a
+# folder sets it to "."). The folder's name is the patient id and its parent plays patients_dir, so every
+# path below is the same as for a cohort; patients_dir and patients are then not used.
+ONE_PATIENT = config.get("patient_dir")
+if ONE_PATIENT:
+    _one = os.path.abspath(ONE_PATIENT)
+    PATIENTS_DIR = os.path.relpath(os.path.dirname(_one))
+    if not os.path.isdir(_one) or os.path.basename(_one) == "cohort" or os.path.basename(_one).startswith("."):
+        raise ValueError(f"config patient_dir: {ONE_PATIENT} ({_one}) must be a patient folder whose name is not "
+                         "'cohort' and does not start with '.'")
+else:
+    PATIENTS_DIR = os.path.normpath(config["patients_dir"])
 RESULTS = os.path.normpath(config["results_dir"])
 CASES_PER_JOB = int(config.get("cases_per_job", 10))
 FIELDS_ARG = "" if config.get("store_fields", True) else "--no-fields"
@@ -26,6 +37,8 @@ wildcard_constraints:
 
 
 def _patient_ids():
+    if ONE_PATIENT:
+        return [os.path.basename(os.path.abspath(ONE_PATIENT))]
     wanted = config.get("patients") or []
     found = sorted(d for d in os.listdir(PATIENTS_DIR)
                    if os.path.isdir(os.path.join(PATIENTS_DIR, d)) and not d.startswith(".") and d != "cohort")

@@ -1,11 +1,16 @@
 $schema: "https://json-schema.org/draft/2020-12/schema"
-description: cow_pipeline workflow configuration (config/config.yaml)
+description: cow_pipeline workflow configuration (config/config.yaml, or the module config of a patient folder's own Snakefile)
 type: object
 additionalProperties: false
 properties:
   patients_dir:
     type: string
     description: folder with one sub-folder per patient
+  patient_dir:
+    type: string
+    description: >-
+      one patient folder, run on its own (the folder's name is the patient id; patients_dir and patients are
+      then not used). The Snakefile `cow-pipeline new-patient` writes into a patient folder sets it to "."
   results_dir:
     type: string
     description: where results/<patient>/... are written
@@ -26,4 +31,7 @@ properties:
     type: boolean
     default: true
     description: keep the full fields in sim/<scenario>/fields.npz (false - the probe series only, which is all analysis and reports read)
-required: [patients_dir, results_dir]
+required: [results_dir]
+anyOf:
+  - required: [patients_dir]
+  - required: [patient_dir]

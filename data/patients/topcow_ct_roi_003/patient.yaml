@@ -12,8 +12,9 @@ geometry_options: {inlets: [R-ICA, L-ICA, BA]}
 blood: {density_g_cm3: 1.06, viscosity_g_cm_s: 0.0488}
 wall: {law: olufsen, stiffness: olufsen_fit}
 friction: {profile: boundary_layer}
+# inlets by anatomical label: each resolves to the piece of that label where blood enters (docs/formats.md)
 inlets:
-  - {vessel: R-ICA-1, waveform_csv: inflow_ica.csv, period_s: 1.1, mean_ml_s: 5.18}
+  - {vessel: R-ICA, waveform_csv: inflow_ica.csv, period_s: 1.1, mean_ml_s: 5.18}
   - {vessel: L-ICA, waveform_csv: inflow_ica.csv, period_s: 1.1, mean_ml_s: 5.06}
   - {vessel: BA, waveform_csv: inflow_ica.csv, period_s: 1.1, mean_ml_s: 2.77}
 outlets_auto: {kind: windkessel3, mean_pressure_mmHg: 85, p_out_mmHg: 10, flow_split_exponent: 3, time_constant_s: 1.0}

@@ -14,13 +14,12 @@ geometry_options: {inlets: [R-ICA, L-ICA, BA], implausible_radius: median}
 blood: {density_g_cm3: 1.06, viscosity_g_cm_s: 0.0488}
 wall: {law: olufsen, stiffness: olufsen_fit}
 friction: {profile: boundary_layer}
+# inlets by anatomical label: each resolves to every piece of that label where blood enters (the MRA's
+# proximal ICA pieces are separate systems and carry their ICA's flow too; docs/formats.md)
 inlets:
-  - {vessel: R-ICA-1, waveform_csv: inflow_ica.csv, period_s: 1.1, mean_ml_s: 5.18}
-  - {vessel: L-ICA-1, waveform_csv: inflow_ica.csv, period_s: 1.1, mean_ml_s: 5.06}
+  - {vessel: R-ICA, waveform_csv: inflow_ica.csv, period_s: 1.1, mean_ml_s: 5.18}
+  - {vessel: L-ICA, waveform_csv: inflow_ica.csv, period_s: 1.1, mean_ml_s: 5.06}
   - {vessel: BA, waveform_csv: inflow_ica.csv, period_s: 1.1, mean_ml_s: 2.77}
-  # the proximal ICA pieces (separate systems) carry their ICA's flow to their own outlets, see README
-  - {vessel: R-ICA-3, waveform_csv: inflow_ica.csv, period_s: 1.1, mean_ml_s: 5.18}
-  - {vessel: L-ICA-3, waveform_csv: inflow_ica.csv, period_s: 1.1, mean_ml_s: 5.06}
 outlets_auto: {kind: windkessel3, mean_pressure_mmHg: 85, p_out_mmHg: 10, flow_split_exponent: 3, time_constant_s: 1.0}
 solver: {dz_cm: 0.1}
 scenarios:

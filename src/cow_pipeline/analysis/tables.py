@@ -9,6 +9,8 @@
 * `wia_series[scenario]`: one row per vessel midpoint and sampling interval of the last cycle: the separated
   dI/dt^2 of each wave [W/m^2/s^2] (zero where the interval belongs to another wave). What the report's
   wave-intensity figure draws, so that a user can redraw it and the report does no physics.
+* `territories`: one row per scenario and territory: the mean outflow of the territory's outlets, its
+  share of the total inflow and Zarrinkoob et al. 2015's share (analysis/territories.py).
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ import pandas as pd
 from ..case import Case
 from ..io.results import SimulationRecord
 from .metrics import METRICS, scenario_metrics
+from .territories import territory_table, vessel_territories
 from .wave_intensity import WAVES, site_wave_intensity, wave_summary
 
 SWEEP_METRICS = tuple(m.name for m in METRICS if not m.name.startswith("stenosis_"))
@@ -35,6 +38,7 @@ class PatientAnalysis:
     wia: dict  # scenario -> DataFrame
     sweep: pd.DataFrame
     wia_series: dict  # scenario -> DataFrame
+    territories: pd.DataFrame | None = None
 
 
 def scenario_order(case: Case) -> tuple:
@@ -121,14 +125,24 @@ def sweep_table(metrics: pd.DataFrame) -> pd.DataFrame:
         drop=True)
 
 
-def analyse_patient(records: list[SimulationRecord]) -> PatientAnalysis:
+def analyse_patient(records: list[SimulationRecord], network: dict | None = None) -> PatientAnalysis:
+    """`network`: the patient's network.json (for its vessels' `territory`); default: the geometry stage's
+    beside the results (io/patient_network.py), else the territories follow the vessels' labels."""
     records = sorted(records, key=lambda r: scenario_order(r.case))
+    if network is None:
+        from ..io.patient_network import read_patient_network, results_folder_of
+
+        folder = results_folder_of(records[0].sim_dir) if records else None
+        network = read_patient_network(folder) if folder is not None else None
     metrics = pd.DataFrame([row for rec in records for row in scenario_metrics(rec)])
     sites = {rec.scenario: site_intensities(rec) for rec in records}
     return PatientAnalysis(metrics=metrics, wia={r.scenario: wia_table(r, sites[r.scenario]) for r in records},
                            sweep=sweep_table(metrics),
-                           wia_series={r.scenario: wia_series(r, sites[r.scenario]) for r in records})
+                           wia_series={r.scenario: wia_series(r, sites[r.scenario]) for r in records},
+                           territories=pd.concat([territory_table(r, vessel_territories(r.case.network.vessels,
+                                                                                        network))
+                                                  for r in records], ignore_index=True))
 
 
 __all__ = ["PatientAnalysis", "analyse_patient", "scenario_order", "site_intensities", "wia_table", "wia_series",
-           "sweep_table", "record_wave_intensity", "WAVES"]
+           "sweep_table", "record_wave_intensity", "WAVES", "territory_table"]

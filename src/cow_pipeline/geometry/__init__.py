@@ -22,7 +22,8 @@ GEOMETRY_OPTIONS_SPEC = (
     Param(name="inlets", unit="-", default=None, kind=list,
           doc="inlet ends: TopCoW label names (R-ICA, L-ICA, BA, ...) or [x, y, z] points in LPS mm (each point "
               "belongs to the separate system with the nearest end); default: the ICA and basilar ends, else the "
-              "widest end of each system"),
+              "widest end of each system. SWC trees: points in the file's coordinates, each to its nearest end, "
+              "or R-ICA/L-ICA/BA among the automatic trunk ends (docs/geometry.md, SWC)"),
     Param(name="names", unit="-", default=None, kind=dict,
           doc="renaming, generated name -> name (e.g. {V1: CCA}); every generated name must exist"),
     Param(name="implausible_radius", unit="-", default="keep", kind=str, choices=("keep", "median"),
@@ -108,6 +109,11 @@ def extract(input_path, *, patient_yaml=None):
         res = pipeline.from_centerlines(paths, source=str(path), src_tag="slicer_curves", cfg=cfg)
     elif is_labelmap_path(path):
         res = pipeline.from_labelmap(read_labelmap(path), cfg=cfg)
+    elif name.endswith(".swc"):
+        from ..io.swc import read_swc
+        from .swc import from_swc
+
+        res = from_swc(read_swc(path), cfg=cfg)
     elif name.endswith(".json"):
         from ..io.network_json import read_network
 
@@ -121,7 +127,8 @@ def extract(input_path, *, patient_yaml=None):
     else:
         surf = read_surface(path)
         res = pipeline.from_surface(surf, source=str(path), cfg=cfg)
-    net = network_dict(res.nodes, res.vessels, source=path.name, warnings=res.warnings, patient=cfg.get("patient"))
+    net = network_dict(res.nodes, res.vessels, source=path.name, warnings=res.warnings, patient=cfg.get("patient"),
+                       coordinates=res.info.get("coordinates", "LPS mm"), frame=res.info.get("frame"))
     return net, res
 
 
@@ -148,7 +155,11 @@ def run_geometry(input_path, out_dir, *, patient_yaml=None, qc: bool = True) -> 
         from .qc import network_schematic_png, render_qc
 
         _mk(out_dir)
-        if res is not None:
+        if res is not None and res.info.get("input") == "swc":  # a tree, no surface: projections by territory
+            from .swc import qc_png
+
+            png_problem = qc_png(res, out_dir / "qc.png", title=Path(input_path).name)
+        elif res is not None:
             png_problem = render_qc(res.surface, res.vessels, out_dir / "qc.png")
         else:  # a table: no geometry to draw over, so the figure shows the graph itself
             network_schematic_png(net, out_dir / "qc.png")

@@ -19,6 +19,11 @@ lot. Every vessel gets `qc_flags`, short codes joined by ';' (empty when plausib
 
 TOLERANCE = 0.10: the radii of the synthetic tubes are measured to 5 % (docs/geometry.md), so two
 radii, each up to 5 % off, may differ by 10 % without any real difference.
+
+`resolution_mm` (0 for the segmentation inputs, whose radii are continuous): radii given in steps of
+q (an SWC tree's quantised radii, geometry/swc.py) are each known to +-q/2 only, so a flag fires only
+if it holds for every radius within those bounds: taper_2x when max - q/2 > 2 (min + q/2),
+above_parent when r - q/2 > (1 + TOLERANCE) of the parents' (r_i + q/2) combined, comm_wider alike.
 """
 
 from __future__ import annotations
@@ -35,8 +40,10 @@ def _robust(v: dict) -> float:
     return float(v.get("r_median_mm") or v["r_proximal_mm"])
 
 
-def flags_of(vessels: list[dict]) -> dict[str, list[tuple[str, str]]]:
-    """vessel name -> [(code, why)] for every implausible radius (measured values)."""
+def flags_of(vessels: list[dict], resolution_mm: float = 0.0) -> dict[str, list[tuple[str, str]]]:
+    """vessel name -> [(code, why)] for every implausible radius (measured values, each known to
+    +-resolution_mm/2)."""
+    h = 0.5 * float(resolution_mm)
     ending: dict[str, list[dict]] = {}
     touching: dict[str, list[dict]] = {}
     for v in vessels:
@@ -47,7 +54,7 @@ def flags_of(vessels: list[dict]) -> dict[str, list[tuple[str, str]]]:
     for v in vessels:
         f = []
         rp, rd = float(v["r_proximal_mm"]), float(v["r_distal_mm"])
-        if max(rp, rd) > TAPER_FACTOR * min(rp, rd):
+        if max(rp, rd) - h > TAPER_FACTOR * (min(rp, rd) + h):
             f.append(("taper_2x", f"r {rp:.2f} -> {rd:.2f} mm over {float(v['length_mm']):.1f} mm "
                                   f"(k = {float(v['taper_k_per_cm']):.2f} /cm)"))
         ratio = float(v.get("_profile_ratio", 1.0))
@@ -56,15 +63,15 @@ def flags_of(vessels: list[dict]) -> dict[str, list[tuple[str, str]]]:
         r = _robust(v)
         parents = [p for p in ending.get(v["from"], []) if p is not v]
         if parents:
-            r_par = sum(_robust(p) ** 3 for p in parents) ** (1.0 / 3.0)
-            if r > (1.0 + TOLERANCE) * r_par:
+            r_par = sum((_robust(p) + h) ** 3 for p in parents) ** (1.0 / 3.0) - h
+            if r - h > (1.0 + TOLERANCE) * (r_par + h):
                 names = " + ".join(p["name"] for p in parents)
                 f.append(("above_parent", f"median r {r:.2f} mm > {r_par:.2f} mm of {names}"))
         if v.get("label") in COMMUNICATING:
             ends = [[w for w in touching.get(n, []) if w is not v] for n in (v["from"], v["to"])]
             if all(ends):
                 widest = max((w for side in ends for w in side), key=_robust)
-                if r > (1.0 + TOLERANCE) * _robust(widest):
+                if r - h > (1.0 + TOLERANCE) * (_robust(widest) + h):
                     f.append(("comm_wider", f"median r {r:.2f} mm > {_robust(widest):.2f} mm of {widest['name']}, "
                                             "the widest vessel it joins"))
         if f:
@@ -72,10 +79,11 @@ def flags_of(vessels: list[dict]) -> dict[str, list[tuple[str, str]]]:
     return out
 
 
-def check(vessels: list[dict], *, replace_with_median: bool, source: str, warn: Callable[[str], None]) -> None:
+def check(vessels: list[dict], *, replace_with_median: bool, source: str, warn: Callable[[str], None],
+          resolution_mm: float = 0.0) -> None:
     """Set `qc_flags` on every vessel; with replace_with_median, flagged vessels get r_p = r_d =
     r_median_mm and k = 0. One warning lists the flagged vessels."""
-    found = flags_of(vessels)
+    found = flags_of(vessels, resolution_mm)
     for v in vessels:
         codes = [c for c, _ in found.get(v["name"], [])]
         if codes and replace_with_median:

@@ -1,6 +1,6 @@
 """Analysis outputs (docs/formats.md, "Analysis"): `analysis/metrics.csv`, `analysis/sweep.csv` and
-`analysis/<scenario>/wia.csv` and `analysis/<scenario>/wia_series.csv`, written in one atomic step; and the
-tables read back."""
+`analysis/<scenario>/wia.csv` and `analysis/<scenario>/wia_series.csv` (and `analysis/territories.csv`),
+written in one atomic step; and the tables read back."""
 
 from __future__ import annotations
 
@@ -18,6 +18,8 @@ def write_analysis(out_dir: Path, analysis) -> None:
     with atomic_dir(Path(out_dir)) as tmp:
         analysis.metrics.to_csv(tmp / "metrics.csv", index=False, float_format="%.6g")
         analysis.sweep.to_csv(tmp / "sweep.csv", index=False, float_format="%.6g")
+        if getattr(analysis, "territories", None) is not None:
+            analysis.territories.to_csv(tmp / "territories.csv", index=False, float_format="%.6g")
         for scenario, table in analysis.wia.items():
             (tmp / scenario).mkdir()
             table.to_csv(tmp / scenario / "wia.csv", index=False, float_format="%.6g")

@@ -6,7 +6,8 @@ network.json::
      "nodes":   [{"id", "kind": "inlet"|"outlet"|"junction", "xyz_mm": [x, y, z] | null}, ...],
      "vessels": [{"name", "label", "from", "to", "length_mm", "r_proximal_mm", "r_distal_mm",
                   "taper_k_per_cm", "source", ...extra fields (r_mean_mm, r_median_mm,
-                  r_inscribed_mean_mm, tortuosity, qc_flags)}, ...],
+                  r_inscribed_mean_mm, tortuosity, qc_flags, territory), optional
+                  "centerline_mm": [[x, y, z], ...] (0.01 mm; not in vessels.csv)}, ...],
      "warnings": [...]}
 
 Coordinates are LPS millimetres. taper_k_per_cm is k of r(x) = r_p exp(-k x) (thesis 2.11),
@@ -28,11 +29,16 @@ VESSEL_FIELDS = ("name", "label", "from", "to", "length_mm", "r_proximal_mm", "r
                  "source")
 EXTRA_FIELDS = ("r_mean_mm", "r_median_mm", "r_inscribed_mean_mm", "tortuosity")
 #: text columns: the geometry stage's radius QC codes (geometry/radius_qc.py), ';'-joined, empty = plausible
-TEXT_FIELDS = ("qc_flags",)
+TEXT_FIELDS = ("qc_flags", "territory")  # territory: anatomy.TERRITORIES name of an SWC vessel, or empty
+#: optional per-vessel centerline [[x, y, z], ...] (LPS mm, 0.01 mm) from the geometry stage; not in vessels.csv
+CENTERLINE_FIELD = "centerline_mm"
 NODE_KINDS = ("inlet", "outlet", "junction")
 
 
-def network_dict(nodes, vessels, *, source: str = "", warnings=(), patient: str | None = None) -> dict:
+def network_dict(nodes, vessels, *, source: str = "", warnings=(), patient: str | None = None,
+                 coordinates: str = "LPS mm", frame: dict | None = None) -> dict:
+    """coordinates: the frame of xyz_mm and centerline_mm (an SWC tree keeps its file's); frame: the
+    anatomical directions in it ({right, anterior, superior: unit vectors}), written when known."""
     out_v = []
     for v in vessels:
         d = {k: v.get(k) for k in VESSEL_FIELDS}
@@ -42,15 +48,20 @@ def network_dict(nodes, vessels, *, source: str = "", warnings=(), patient: str 
         for k in ("length_mm", "r_proximal_mm", "r_distal_mm", "taper_k_per_cm") + EXTRA_FIELDS:
             if d.get(k) is not None:
                 d[k] = round(float(d[k]), 6)
+        cl = v.get("_xyz") if v.get("_xyz") is not None else v.get(CENTERLINE_FIELD)
+        if cl is not None and len(cl):
+            d[CENTERLINE_FIELD] = [[round(float(c), 2) for c in p] for p in cl]
         out_v.append(d)
     out_n = [{"id": n["id"], "kind": n["kind"],
               "xyz_mm": None if n.get("xyz_mm") is None else [round(float(c), 4) for c in n["xyz_mm"]]}
              for n in nodes]
     d = {"format": "cow_pipeline.network", "version": 1,
-         "units": {"length": "mm", "radius": "mm", "taper_k": "1/cm", "coordinates": "LPS mm"},
+         "units": {"length": "mm", "radius": "mm", "taper_k": "1/cm", "coordinates": coordinates},
          "source": str(source), "nodes": out_n, "vessels": out_v, "warnings": list(warnings)}
     if patient:
         d["patient"] = patient
+    if frame:
+        d["frame"] = frame
     validate_network(d, source="network")
     return d
 
@@ -125,6 +136,12 @@ def _check_vessel(v, i, source, node_ids):
         for k in ("from", "to"):
             if v[k] not in node_ids:
                 raise InputError(f"unknown node {v[k]!r}", source=str(source), field=f"vessels[{i}].{k}")
+    cl = v.get(CENTERLINE_FIELD)
+    if cl is not None and not (isinstance(cl, list) and all(
+            isinstance(p, list) and len(p) == 3 and all(isinstance(c, (int, float)) and not isinstance(c, bool)
+                                                        and math.isfinite(c) for c in p) for p in cl)):
+        raise InputError("expected a list of [x, y, z] points (mm)", source=str(source),
+                         field=f"vessels[{i}].{CENTERLINE_FIELD}")
     L = _num(v, "length_mm", i, source)
     rp = _num(v, "r_proximal_mm", i, source)
     rd = _num(v, "r_distal_mm", i, source, required=False)
@@ -141,7 +158,21 @@ def read_network(path) -> dict:
 
     d = read_json(path)
     validate_network(d, source=path)
+    check_ranges(d, source=path)
     return d
+
+
+def check_ranges(d: dict, *, source) -> None:
+    """Every vessel's length and radii within the physical ranges VESSEL_SPEC declares (in mm here), checked
+    where a network file is read (the geometry stage writes only validated networks, `validate_network`)."""
+    from ..params import check_number
+    from .vessel_table import MM_COLUMNS
+
+    for i, v in enumerate(d["vessels"]):
+        for key, p in MM_COLUMNS.items():
+            if v.get(key) not in (None, ""):
+                check_number(p, float(v[key]), source=str(source), field=f"vessels[{i}].{key}",
+                             where=f"vessel {v.get('name')!r}: ")
 
 
 def read_vessel_table(path) -> dict:

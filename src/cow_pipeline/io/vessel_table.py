@@ -13,7 +13,15 @@ import math
 from pathlib import Path
 
 from ..errors import InputError
+from ..network import VESSEL_SPEC
+from ..params import check_number
 from ..units import MM_CM
+
+# the mm columns are checked against VESSEL_SPEC's declarations (range and reason), converted to mm
+_CM = {p.name: p for p in VESSEL_SPEC}
+MM_COLUMNS = {"length_mm": _CM["length_cm"].in_unit("length_mm", "mm", 1.0 / MM_CM),
+              "r_proximal_mm": _CM["r_proximal_cm"].in_unit("r_proximal_mm", "mm", 1.0 / MM_CM),
+              "r_distal_mm": _CM["r_distal_cm"].in_unit("r_distal_mm", "mm", 1.0 / MM_CM)}
 
 REQUIRED = ("name", "from", "to", "length_mm", "r_proximal_mm")
 OPTIONAL = ("label", "r_distal_mm", "taper_k_per_cm", "source", "tortuosity", "r_mean_mm", "r_median_mm",
@@ -56,10 +64,8 @@ def read_vessel_table(path) -> list[dict]:
                 x = float(v)
             except ValueError:
                 raise InputError(f"row {i}: expected a number, got {v!r}", source=str(path), field=key) from None
-            if not (math.isfinite(x) and x > 0):
-                raise InputError(f"row {i} (vessel '{r['name']}'): must be a positive number, got {v!r}",
-                                 source=str(path), field=key)
-            return x
+            return check_number(MM_COLUMNS[key], x, source=str(path), field=key,
+                                where=f"row {i} (vessel '{r['name']}'): ")
 
         L = num("length_mm")
         rp = num("r_proximal_mm")
@@ -67,7 +73,12 @@ def read_vessel_table(path) -> list[dict]:
         k = (r.get("taper_k_per_cm") or "").strip()
         if k:
             k_expected = math.log(rp / rd) / (L * MM_CM)
-            if abs(float(k) - k_expected) > 1e-3 * max(1.0, abs(k_expected)):
+            try:
+                k_given = float(k)
+            except ValueError:
+                raise InputError(f"row {i}: expected a number, got {k!r}", source=str(path),
+                                 field="taper_k_per_cm") from None
+            if not abs(k_given - k_expected) <= 1e-3 * max(1.0, abs(k_expected)):  # NaN disagrees too
                 raise InputError(f"row {i} (vessel '{r['name']}'): taper_k_per_cm {k} disagrees with "
                                  f"ln(r_proximal/r_distal)/L = {k_expected:.5g}", source=str(path),
                                  field="taper_k_per_cm")

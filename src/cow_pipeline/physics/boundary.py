@@ -23,15 +23,36 @@ To add an outlet model: a class here with `relaxation_terms(ctx)` and an entry i
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import ClassVar
 
 import numpy as np
 
 from ..errors import InputError
+from ..network import EH_WHY, RADIUS_CM, RADIUS_WHY
 from ..params import Param, parse_block
+from ..units import MMHG_DYN_CM2
 from . import structured_tree as st
-from .inflow import PeriodicWaveform
+from .inflow import FLOW_ML_S, PERIOD_S, TIME_S, PeriodicWaveform
+
+# Physical ranges shared by the outlet declarations here and in patient.yaml (cases.OUTLET_SPEC)
+R_RANGE = (0.0, 1.0e12)  # dyn s/cm^5
+R_WHY = ("cerebral outlets are 1e4-1e7 dyn s/cm^5, thesis Table 5.1's 1.2e4-6.6e4, a 0.3 mm artery's "
+         "characteristic impedance about 1e6; 1e12 is a closed end")
+C_RANGE = (0.0, 0.1)  # cm^5/dyn
+C_WHY = ("the whole systemic arterial compliance is about 1.5 ml/mmHg = 1.1e-3 cm^5/dyn; 0.1 is ninety times "
+         "that")
+P_OUT_MMHG = (-50.0, 200.0)
+P_OUT_WHY = ("venous and intracranial pressures are 0-20 mmHg; -50 is where a vessel collapses, 200 allows set-ups "
+             "referred to another pressure")
+P_OUT_DYN_CM2 = (P_OUT_MMHG[0] * MMHG_DYN_CM2, P_OUT_MMHG[1] * MMHG_DYN_CM2)
+P_OUT_DYN_WHY = f"{P_OUT_MMHG[0]:g} to {P_OUT_MMHG[1]:g} mmHg: {P_OUT_WHY}"
+# a prescribed pressure (a pressure boundary's value, table or Fourier coefficient)
+PRESSURE_DYN_CM2 = Param(name="p_dyn_cm2", unit="dyn/cm^2", default=None, kind=list,
+                         range=(-50.0 * MMHG_DYN_CM2, 300.0 * MMHG_DYN_CM2),
+                         why="-50 to 300 mmHg: arterial pressures are 60-140 mmHg, 300 above a hypertensive "
+                             "crisis; wave tests put a pulse of a few dyn/cm^2 on zero",
+                         doc="pressure at the table times")
 
 CODE_FLOW, CODE_PRESSURE, CODE_IMPEDANCE = 1, 2, 3
 
@@ -105,13 +126,14 @@ class _ImpedanceOutlet:
 
 
 def _waveform_from_dict(d, *, source, block, value_key) -> PeriodicWaveform:
+    values = {"q_ml_s": FLOW_ML_S, "p_dyn_cm2": PRESSURE_DYN_CM2}[value_key]
     spec = (
         Param(name="kind", unit="-", kind=str, choices=("table", "fourier"), doc="table or fourier"),
-        Param(name="period_s", unit="s", default=None, doc="period (table: default its last time)"),
-        Param(name="t_s", unit="s", default=None, kind=list, doc="table times"),
-        Param(name=value_key, unit="ml/s or dyn/cm^2", default=None, kind=list, doc="table values"),
-        Param(name="a", unit="-", default=None, kind=list, doc="Fourier cosine coefficients a0..aN"),
-        Param(name="b", unit="-", default=None, kind=list, doc="Fourier sine coefficients b1..bN"),
+        PERIOD_S,
+        TIME_S,
+        values,
+        replace(values, name="a", doc="Fourier cosine coefficients a0..aN"),
+        replace(values, name="b", doc="Fourier sine coefficients b1..bN"),
     )
     v = parse_block(block, spec, d, source=source)
     try:
@@ -169,7 +191,7 @@ class PressureBoundary(_Prescribed):
     def from_dict(cls, d, *, source=None, block="boundary"):
         spec = (Param(name="kind", unit="-", kind=str, doc="'pressure'"),
                 Param(name="node", unit="-", kind=str, doc="boundary node id"),
-                Param(name="p_dyn_cm2", unit="dyn/cm^2", default=None, doc="constant pressure"),
+                replace(PRESSURE_DYN_CM2, kind=float, doc="constant pressure"),
                 Param(name="waveform", unit="-", default=None, kind=dict,
                       doc="p(t): table (t_s, p_dyn_cm2) or fourier"))
         v = parse_block(block, spec, d, source=source)
@@ -194,10 +216,13 @@ class PressureBoundary(_Prescribed):
 WINDKESSEL_SPEC = (
     Param(name="kind", unit="-", kind=str, doc="'windkessel3'"),
     Param(name="node", unit="-", kind=str, doc="boundary node id"),
-    Param(name="R1_dyn_s_cm5", unit="dyn s/cm^5 (= g/(cm^4 s))", check="nonnegative", doc="proximal resistance"),
-    Param(name="R2_dyn_s_cm5", unit="dyn s/cm^5", check="positive", doc="distal resistance"),
-    Param(name="C_cm5_dyn", unit="cm^5/dyn (= cm^4 s^2/g)", check="nonnegative", doc="compliance"),
-    Param(name="p_out_dyn_cm2", unit="dyn/cm^2", default=0.0, doc="outflow (venous) pressure"),
+    Param(name="R1_dyn_s_cm5", unit="dyn s/cm^5 (= g/(cm^4 s))", check="nonnegative", range=R_RANGE, why=R_WHY,
+          doc="proximal resistance"),
+    Param(name="R2_dyn_s_cm5", unit="dyn s/cm^5", check="positive", range=R_RANGE, why=R_WHY, doc="distal resistance"),
+    Param(name="C_cm5_dyn", unit="cm^5/dyn (= cm^4 s^2/g)", check="nonnegative", range=C_RANGE, why=C_WHY,
+          doc="compliance"),
+    Param(name="p_out_dyn_cm2", unit="dyn/cm^2", default=0.0, range=P_OUT_DYN_CM2, why=P_OUT_DYN_WHY,
+          doc="outflow (venous) pressure"),
 )
 
 
@@ -238,8 +263,9 @@ class Windkessel3(_ImpedanceOutlet):
 RESISTANCE_SPEC = (
     Param(name="kind", unit="-", kind=str, doc="'resistance'"),
     Param(name="node", unit="-", kind=str, doc="boundary node id"),
-    Param(name="R_dyn_s_cm5", unit="dyn s/cm^5", check="positive", doc="resistance"),
-    Param(name="p_out_dyn_cm2", unit="dyn/cm^2", default=0.0, doc="outflow pressure"),
+    Param(name="R_dyn_s_cm5", unit="dyn s/cm^5", check="positive", range=R_RANGE, why=R_WHY, doc="resistance"),
+    Param(name="p_out_dyn_cm2", unit="dyn/cm^2", default=0.0, range=P_OUT_DYN_CM2, why=P_OUT_DYN_WHY,
+          doc="outflow pressure"),
 )
 
 
@@ -267,18 +293,26 @@ class ResistanceOutlet(_ImpedanceOutlet):
 TREE_SPEC = (
     Param(name="kind", unit="-", kind=str, doc="'structured_tree'"),
     Param(name="node", unit="-", kind=str, doc="boundary node id"),
-    Param(name="r_root_cm", unit="cm", check="positive",
+    Param(name="r_root_cm", unit="cm", check="positive", range=RADIUS_CM, why=RADIUS_WHY,
           doc="radius of the tree's root vessel (patient.yaml: default the outlet vessel's distal radius)"),
     Param(name="alpha", unit="-", default=0.91, doc="radius scaling of the larger daughter (thesis (3.6a))"),
     Param(name="beta", unit="-", default=0.58, doc="radius scaling of the smaller daughter (thesis (3.6b))"),
-    Param(name="lrr", unit="-", default=50.0, check="positive", doc="length-to-radius ratio of every tree vessel"),
-    Param(name="r_min_cm", unit="cm", default=0.01, check="positive",
+    Param(name="lrr", unit="-", default=50.0, check="positive", range=(1.0, 1000.0),
+          why="Olufsen et al. 2000 use 50, the bundled automatic trees 45-53; a tree vessel is at least as long as "
+              "it is wide",
+          doc="length-to-radius ratio of every tree vessel"),
+    Param(name="r_min_cm", unit="cm", default=0.01, check="positive", range=(2.0e-4, 1.0),
+          why="a capillary's radius is 2-5 um; 1 cm is above any cerebral outlet's root",
           doc="vessels narrower than this are terminal (Z_L = 0); 0.01 cm = 100 um, the arteriolar end of "
               "Olufsen et al. 2000's trees"),
-    Param(name="k1_dyn_cm2", unit="dyn/cm^2", default=2.0e7, doc="tree wall: E h / r = k1 exp(k2 r) + k3 (Olufsen)"),
-    Param(name="k2_per_cm", unit="1/cm", default=-22.53, doc="tree wall, Olufsen's k2"),
-    Param(name="k3_dyn_cm2", unit="dyn/cm^2", default=8.65e5, doc="tree wall, Olufsen's k3"),
-    Param(name="p_out_dyn_cm2", unit="dyn/cm^2", default=0.0, doc="pressure at the tree's terminal vessels"),
+    Param(name="k1_dyn_cm2", unit="dyn/cm^2", default=2.0e7, range=(0.0, 1.0e9), why=EH_WHY,
+          doc="tree wall: E h / r = k1 exp(k2 r) + k3 (Olufsen)"),
+    Param(name="k2_per_cm", unit="1/cm", default=-22.53, range=(-1000.0, 0.0),
+          why="E h / r0 falls with the radius, Olufsen 2000: -22.53", doc="tree wall, Olufsen's k2"),
+    Param(name="k3_dyn_cm2", unit="dyn/cm^2", default=8.65e5, range=(0.0, 1.0e9), why=EH_WHY,
+          doc="tree wall, Olufsen's k3"),
+    Param(name="p_out_dyn_cm2", unit="dyn/cm^2", default=0.0, range=P_OUT_DYN_CM2, why=P_OUT_DYN_WHY,
+          doc="pressure at the tree's terminal vessels"),
 )
 
 

@@ -7,9 +7,31 @@ v(t) = a0 + sum_n (a_n cos(2 pi n t / T) + b_n sin(2 pi n t / T)).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from ..params import Param
+
+# The declarations every waveform is read with (patient.yaml inlets, case files, openBF inlet files)
+PERIOD_S = Param(name="period_s", unit="s", default=None, check="positive", range=(0.2, 5.0),
+                 why="a heart rate of 12-300 beats per minute; adults beat 50-100 times a minute at rest, at most "
+                     "about 220",
+                 doc="period of the waveform (table: default its last time)")
+TIME_S = Param(name="t_s", unit="s", default=None, kind=list, range=(0.0, 5.0),
+               why="times within one period, and a period is at most 5 s", doc="table times")
+FLOW_ML_S = Param(name="q_ml_s", unit="ml/s", default=None, kind=list, range=(-5000.0, 5000.0),
+                  why="peak aortic flow is about 500 ml/s and a cerebral artery's 2-20 ml/s; backflow allowed",
+                  doc="flow at the table times")
+
+
+def check_period(T: float) -> float:
+    """The period, finite and within PERIOD_S's range, else a ValueError saying so."""
+    lo, hi = PERIOD_S.range
+    if not (math.isfinite(T) and lo <= T <= hi):
+        raise ValueError(f"the period must be within {PERIOD_S.accepted()}, got {T!r} s")
+    return T
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -29,9 +51,13 @@ class PeriodicWaveform:
         v = np.asarray(values, dtype=float)
         if t.ndim != 1 or t.shape != v.shape or t.size < 2:
             raise ValueError("a waveform table needs at least two (t, value) rows")
+        for name, col in (("time", t), ("value", v)):
+            bad = np.flatnonzero(~np.isfinite(col))
+            if bad.size:
+                raise ValueError(f"waveform {name} number {bad[0] + 1} is {col[bad[0]]!r}; accepted: finite numbers")
         if np.any(np.diff(t) <= 0):
             raise ValueError("waveform times must increase strictly")
-        T = float(period_s) if period_s is not None else float(t[-1])
+        T = check_period(float(period_s) if period_s is not None else float(t[-1]))
         if T <= t[0] or t[-1] > T * (1 + 1e-12) + 1e-15 or t[0] < 0:
             raise ValueError("waveform times must lie in [0, period]")
         return cls(kind="table", period_s=T, t_s=tuple(t), values=tuple(v))
@@ -42,7 +68,9 @@ class PeriodicWaveform:
         b = tuple(float(x) for x in b)
         if len(a) < 1 or len(b) != len(a) - 1:
             raise ValueError("a Fourier waveform needs a0..aN and b1..bN")
-        return cls(kind="fourier", period_s=float(period_s), a=a, b=b)
+        if not all(math.isfinite(x) for x in a + b):
+            raise ValueError("Fourier coefficients must be finite numbers")
+        return cls(kind="fourier", period_s=check_period(float(period_s)), a=a, b=b)
 
     @classmethod
     def constant(cls, value: float, period_s: float = 1.0) -> "PeriodicWaveform":

@@ -54,6 +54,22 @@ def _row_axes(n_rows: int, n_cols: int = 1, *, width: float, row_height: float, 
     return fig, (axes[:, 0] if n_cols == 1 else axes)
 
 
+def _inner_x_off(axes) -> None:
+    """Hide the x axis of every row but the last of a _row_axes figure (its labels are hidden anyway: the
+    axes share x) and draw its grid lines by hand at the last row's ticks. An axis's ticks are most of an
+    axes' drawing cost (measured: a 24 x 2 figure draws in 2.8 instead of 3.7 s), and a large network's
+    figures have 24 rows. Call after the x limits and ticks are final."""
+    grid = axes if axes.ndim == 2 else axes[:, None]
+    for col in range(grid.shape[1]):
+        bottom = grid[-1, col]
+        lo, hi = sorted(bottom.get_xlim())
+        ticks = [x for x in bottom.get_xticks() if lo <= x <= hi]
+        for ax in grid[:-1, col]:
+            ax.xaxis.set_visible(False)
+            for x in ticks:
+                ax.axvline(x, color="#b0b0b0", lw=0.8, alpha=0.3, zorder=0.5)
+
+
 def _scenario_colours(names):
     cmap = plt.get_cmap("viridis")
     n = max(len(names) - 1, 1)
@@ -90,8 +106,9 @@ def layered_layout(g, roots) -> dict:
     return pos
 
 
-def network_schematic(case, path: Path) -> Path:
-    """The vessel graph: nodes (inlets, outlets, junctions) and vessels labelled with name, length and radius."""
+def network_schematic(case, path: Path, labelled=None) -> Path:
+    """The vessel graph: nodes (inlets, outlets, junctions) and vessels labelled with name, length and radius
+    (only the vessels in `labelled`, when given: the labels of a large network would cover each other)."""
     g = nx.MultiGraph()
     for v in case.network.vessels:
         g.add_edge(v.from_node, v.to_node, key=v.name, vessel=v)
@@ -99,7 +116,8 @@ def network_schematic(case, path: Path) -> Path:
     outlets = {b.node for b in case.boundaries if b.node not in inlets}
     pos = layered_layout(nx.Graph(g), sorted(inlets))
     n = g.number_of_edges()
-    fig, ax = plt.subplots(figsize=(min(4.0 + 1.8 * max(x for x, _ in pos.values()), 13), 4.5 + 0.15 * n))
+    # a large network's schematic keeps a bounded height: its labels are only those of `labelled`
+    fig, ax = plt.subplots(figsize=(min(4.0 + 1.8 * max(x for x, _ in pos.values()), 13), min(4.5 + 0.15 * n, 9.0)))
     for (a, b, key, d) in g.edges(keys=True, data=True):
         v = d["vessel"]
         (x0, y0), (x1, y1) = pos[a], pos[b]
@@ -111,6 +129,8 @@ def network_schematic(case, path: Path) -> Path:
                     arrowprops=dict(arrowstyle="->", color="white", lw=1.2))
         lesion = "".join(f"\n{100 * s.area_reduction:.0f} % stenosis ({s.at})" for s in v.stenoses
                          if s.area_reduction > 0)
+        if labelled is not None and v.name not in labelled:
+            continue
         ax.text(0.5 * (x0 + x1), 0.5 * (y0 + y1), f"{v.name}\n{10 * v.length_cm:.0f} mm, r {r_mm:.2f} mm{lesion}",
                 fontsize=7.5, ha="center", va="center",
                 bbox=dict(boxstyle="round,pad=0.2", fc="white", ec="#aab7b8", alpha=0.9))
@@ -118,7 +138,7 @@ def network_schematic(case, path: Path) -> Path:
         kind = "inlet" if node in inlets else "outlet" if node in outlets else "junction"
         colour = {"inlet": "#1e8449", "outlet": "#7d3c98", "junction": "#566573"}[kind]
         ax.plot(x, y, "o", ms=9 if kind != "junction" else 6, color=colour, zorder=3)
-        if kind != "junction":
+        if kind != "junction" and (labelled is None or kind == "inlet"):
             b = case.boundary_at(node)
             ax.annotate(f"{kind}: {b.kind}", (x, y), textcoords="offset points", xytext=(6, -12), fontsize=7,
                         color=colour)
@@ -129,9 +149,10 @@ def network_schematic(case, path: Path) -> Path:
     return _save(fig, path)
 
 
-def pressure_flow_positions(rec, path: Path) -> Path:
-    """Pressure and flow over the last cycle at each vessel's inlet, midpoint and outlet (one scenario)."""
-    vessels = rec.vessel_names
+def pressure_flow_positions(rec, path: Path, vessels=None) -> Path:
+    """Pressure and flow over the last cycle at the inlet, midpoint and outlet of each vessel of `vessels`
+    (default: all) in one scenario, one row per vessel."""
+    vessels = list(vessels) if vessels is not None else rec.vessel_names
     st = _store_stride(rec)
     fig, axes = _row_axes(len(vessels), 2, width=10.0, row_height=1.9)
     t = rec.t_s[::st]
@@ -147,6 +168,7 @@ def pressure_flow_positions(rec, path: Path) -> Path:
             ax.grid(alpha=0.3)
     for ax in axes[-1]:
         ax.set_xlabel("t [s] (last cycle)")
+    _inner_x_off(axes)
     # one legend for the figure: a legend per row costs more to lay out than the row's lines
     handles, _ = axes[0, 0].get_legend_handles_labels()
     fig.legend(handles, ["inlet (x = 0)", "midpoint (probe nearest L/2)", "outlet (x = L)"], loc="upper right",
@@ -157,9 +179,9 @@ def pressure_flow_positions(rec, path: Path) -> Path:
     return _save(fig, path)
 
 
-def scenario_overlays(records, path: Path) -> Path:
-    """Midpoint pressure and flow of every vessel, one line per scenario."""
-    vessels = records[0].vessel_names
+def scenario_overlays(records, path: Path, vessels=None) -> Path:
+    """Midpoint pressure and flow of each vessel of `vessels` (default: all), one line per scenario."""
+    vessels = list(vessels) if vessels is not None else records[0].vessel_names
     colours = _scenario_colours([r.scenario for r in records])
     legend_rows = -(-len(records) // 4)
     # the legend above the axes (in an axes it hides the lines of a one-vessel patient)
@@ -181,19 +203,21 @@ def scenario_overlays(records, path: Path) -> Path:
                bbox_to_anchor=(0.5, 1 - 0.42 / fig.get_figheight()))
     for ax in axes[-1]:
         ax.set_xlabel("t [s] (last cycle)")
+    _inner_x_off(axes)
     fig.suptitle("Midpoint pressure and flow across scenarios", fontsize=10, y=1 - 0.15 / fig.get_figheight())
     return _save(fig, path)
 
 
-def wave_intensity_grid(records, wia_series: dict, path: Path) -> Path:
+def wave_intensity_grid(records, wia_series: dict, path: Path, vessels=None) -> Path:
     """Separated wave intensity dI/dt^2 at each vessel's midpoint: one row per vessel, the scenarios side by
     side along the row (each over its own last cycle) on one shared intensity scale. `wia_series` maps each
-    record's scenario to its analysis table (analysis/tables.py, wia_series).
+    record's scenario to its analysis table (analysis/tables.py, wia_series). `vessels`: the rows (default:
+    every vessel).
 
     One axes per vessel rather than one per vessel and scenario: a 16-vessel, 5-scenario patient would need
     80 axes, and matplotlib's cost grows with the number of axes (ticks, layout), not with the lines; a
     cohort renders this figure once per patient."""
-    vessels = records[0].vessel_names
+    vessels = list(vessels) if vessels is not None else records[0].vessel_names
     period = max(float(r.t_s[-1] - r.t_s[0]) for r in records)
     gap = 0.12 * period
     offsets = [j * (period + gap) for j in range(len(records))]
@@ -216,12 +240,13 @@ def wave_intensity_grid(records, wia_series: dict, path: Path) -> Path:
         ax.tick_params(labelsize=7)
     local = [v for v in MaxNLocator(nbins=3, steps=[1, 2, 2.5, 5, 10]).tick_values(0.0, period)
              if -1e-9 <= v <= period * (1 + 1e-9)]
-    # the axes share x: these ticks stand on every row, their labels only on the last
+    # the axes share x: these ticks and labels stand on the last row, the others get their grid lines
     axes[-1].set_xticks([o + v for o in offsets for v in local], [f"{v:g}" for _ in offsets for v in local])
     for j, rec in enumerate(records):
         axes[0].text(offsets[j] + 0.5 * period, 1.02, rec.scenario, transform=axes[0].get_xaxis_transform(),
                      ha="center", va="bottom", fontsize=8)
     axes[-1].set_xlabel("t [s] within each scenario's last cycle")
+    _inner_x_off(axes)
     handles, labels = axes[0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=7.5, frameon=False)
     # two lines: on a two-scenario patient the figure is only 8 inches wide
@@ -235,9 +260,10 @@ def wave_intensity_grid(records, wia_series: dict, path: Path) -> Path:
     return _save(fig, path)
 
 
-def outlet_impedance(records, path: Path, n_harmonics: int = 20) -> Path:
+def outlet_impedance(records, path: Path, n_harmonics: int = 20, nodes=None) -> Path:
     """Modulus and phase of every distinct outlet's input impedance at the period's harmonics (thesis
-    figure 3.4); for a structured tree the tree's own Z (solid) and the fit the solver uses (dashed)."""
+    figure 3.4); for a structured tree the tree's own Z (solid) and the fit the solver uses (dashed).
+    `nodes`: the outlets drawn (default: all)."""
     fig, (am, ap) = plt.subplots(1, 2, figsize=(11, 4.2))
     seen = set()
     for rec in records:
@@ -247,7 +273,7 @@ def outlet_impedance(records, path: Path, n_harmonics: int = 20) -> Path:
         w = 2 * np.pi * np.arange(0, n_harmonics + 1) / case.period_s
         f_hz = w / (2 * np.pi)
         for b in case.boundaries:
-            if b.role != "impedance" or b in seen:
+            if b.role != "impedance" or b in seen or (nodes is not None and b.node not in nodes):
                 continue
             seen.add(b)
             label = f"{b.kind} at {b.node}" + (f" ({rec.scenario})" if len(records) > 1 else "")
@@ -273,12 +299,18 @@ def outlet_impedance(records, path: Path, n_harmonics: int = 20) -> Path:
     return _save(fig, path)
 
 
-def metrics_vs_area_reduction(metrics, path: Path) -> Path:
-    """Mean pressure, mean flow, flow share and pulsatility index against stenosis area reduction."""
+def metrics_vs_area_reduction(metrics, path: Path, vessels=None) -> Path:
+    """Mean pressure, mean flow, flow share and pulsatility index against stenosis area reduction, one line
+    per vessel of `vessels` (default: all)."""
+    if vessels is not None:
+        metrics = metrics[metrics["vessel"].isin(list(vessels))]
     panels = (("p_mean_mmHg", "mean pressure [mmHg]"), ("q_mean_ml_s", "mean flow [ml/s]"),
               ("flow_share", "share of total inflow [-]"), ("pulsatility_index", "pulsatility index [-]"))
     fig, axes = plt.subplots(2, 2, figsize=(10, 7))
-    colours = {v: f"C{i % 10}" for i, v in enumerate(dict.fromkeys(metrics["vessel"]))}
+    names = list(dict.fromkeys(metrics["vessel"]))
+    # more than ten vessels (a TopCoW circle, a large network's named vessels): twenty colours, not ten twice
+    tab20 = plt.get_cmap("tab20")
+    colours = {v: (f"C{i}" if len(names) <= 10 else tab20(i % 20)) for i, v in enumerate(names)}
     styles = ["-", "--", ":", "-."]
     # one line per vessel and group of scenarios that differ only in area reduction: the hand-written ones
     # per outlet model (Windkessels, trees), each sweep per variant
@@ -326,5 +358,162 @@ def cohort_distributions(summary, path: Path, metrics=("p_mean_mmHg", "q_mean_ml
     axes[0, 0].legend(fontsize=7, loc="best")
     fig.suptitle(f"Key metrics across {summary['patient'].nunique()} patients and their scenarios "
                  "(vessel midpoints; dots = one scenario of one patient)", fontsize=10)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+#: (title, horizontal axis, vertical axis, flip vertical, side marks) of the network map's two views; LPS
+#: coordinates (+x patient left, +y posterior, +z superior), radiological convention (patient's right on
+#: the viewer's left)
+MAP_VIEWS = (("axial (from above)", 0, 1, True, ("R", "L", "anterior", "posterior")),
+             ("coronal (from the front)", 0, 2, False, ("R", "L", "superior", "inferior")))
+
+
+def network_map(lines: dict, radius_mm: dict, p_mean_mmHg: dict, q_mean_ml_s: dict, path: Path, *,
+                labelled=(), inlets=(), outlets=(), stenosed=(), merged=None, title: str = "") -> Path:
+    """The network drawn from its coordinates: an axial and a coronal projection of every vessel's
+    polyline (`lines`: name -> (n, 3) LPS mm), coloured by its mean pressure (top row) and mean flow
+    (bottom row, |q| on a log scale: a tree's flows span decades), line width growing with the radius;
+    names on the vessels of `labelled` only, in the axial views (the circle lies nearly in an axial
+    plane). `inlets`, `outlets`: (x, y, z) points marked; `stenosed`: vessels with a lesion in some
+    scenario, ringed; `merged`: name -> polyline of vessels the solver merged into a junction (no values
+    of their own), drawn grey."""
+    from matplotlib.collections import LineCollection
+    from matplotlib.colors import LogNorm, Normalize
+
+    names = list(lines)
+    stenosed = [n for n in stenosed if n in lines]
+    merged = merged or {}
+    pts = np.concatenate([lines[n] for n in names] + list(merged.values()))
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    pad = 0.04 * float((hi - lo).max() or 1.0)
+    spans = [(hi[a] - lo[a] + 2 * pad, hi[b] - lo[b] + 2 * pad) for _, a, b, _, _ in MAP_VIEWS]
+    # both views at one scale (mm per inch), so that lengths compare across them; fixed margins in inches
+    width_in, left_in, gap_in, bar_in, top_in, row_gap_in, bottom_in = 10.0, 0.75, 0.75, 1.0, 0.55, 0.75, 0.9
+    scale = sum(w for w, _ in spans) / (width_in - left_in - gap_in - bar_in)
+    row_in = max(h for _, h in spans) / scale
+    fh = top_in + 2 * row_in + row_gap_in + bottom_in
+    fig = plt.figure(figsize=(width_in, fh))
+    lw = {n: 0.5 + 1.3 * float(radius_mm.get(n, 0.5)) for n in names}
+    order = np.argsort([lw[n] for n in names], kind="stable")  # thick vessels drawn over thin ones
+    p = np.array([p_mean_mmHg.get(n, np.nan) for n in names], float)
+    q = np.abs(np.array([q_mean_ml_s.get(n, np.nan) for n in names], float))
+    q_pos = q[np.isfinite(q) & (q > 0)]
+    # the flow scale starts at the 2nd percentile: a communicating artery with next to no net flow would
+    # otherwise spend most of the colours on itself
+    q_norm = (LogNorm(max(float(np.percentile(q_pos, 2)), 1e-4 * float(q_pos.max())), float(q_pos.max()))
+              if q_pos.size else LogNorm(1e-3, 1.0))
+    p_norm = Normalize(np.nanmin(p), np.nanmax(p)) if np.isfinite(p).any() else Normalize(0.0, 1.0)
+    for r, (clabel, values, cmap, norm) in enumerate((("mean pressure [mmHg]", p, "viridis", p_norm),
+                                                     ("|mean flow| [ml/s]", q, "plasma", q_norm))):
+        bottom = (fh - top_in - (r + 1) * row_in - r * row_gap_in) / fh
+        x0 = left_in
+        for j, (vtitle, a, b, flip, marks) in enumerate(MAP_VIEWS):
+            w_in = spans[j][0] / scale
+            ax = fig.add_axes((x0 / width_in, bottom, w_in / width_in, row_in / fh))
+            x0 += w_in + gap_in
+            lc = LineCollection([lines[names[i]][:, [a, b]] for i in order], linewidths=[lw[names[i]] for i in order],
+                                cmap=cmap, norm=norm, capstyle="round", joinstyle="round")
+            lc.set_array(values[order])
+            ax.add_collection(lc)
+            if merged:
+                ax.add_collection(LineCollection([m[:, [a, b]] for m in merged.values()], colors="#aab7b8",
+                                                 linewidths=1.2, label="merged into a junction (no values)"))
+            for xyz, style in ((inlets, dict(marker="^", color="#1e8449", ms=7, label="inlet")),
+                               (outlets, dict(marker="o", color="#7d3c98", ms=2.5, label="outlet"))):
+                if len(xyz):
+                    xy = np.asarray(xyz, float)
+                    ax.plot(xy[:, a], xy[:, b], ls="none", zorder=3, **style)
+            for k, n in enumerate(stenosed):
+                m = _polyline_middle(lines[n])
+                ax.plot(m[a], m[b], "o", ms=11, mfc="none", mec="#c0392b", mew=1.6, zorder=4,
+                        label="stenosed in a scenario" if k == 0 else None)
+            if j == 0:
+                for n in labelled:
+                    if n in lines:
+                        m = _polyline_middle(lines[n])
+                        ax.text(m[a], m[b], n, fontsize=6.5, ha="center", va="center", zorder=5,
+                                bbox=dict(boxstyle="round,pad=0.12", fc="white", ec="none", alpha=0.75))
+            ax.set_xlim(lo[a] - pad, hi[a] + pad)
+            ax.set_ylim(lo[b] - pad, hi[b] + pad)
+            if flip:
+                ax.invert_yaxis()
+            ax.set_aspect("equal", adjustable="box")
+            ax.tick_params(labelsize=7)
+            ax.set_xlabel(f"x [mm]   ({marks[0]} ← → {marks[1]})", fontsize=7.5)
+            ax.set_ylabel(f"{'y' if b == 1 else 'z'} [mm]   ({marks[2]} ↑)", fontsize=7.5)
+            ax.set_title(f"{vtitle}: {clabel.split(' [')[0]}", fontsize=8.5)
+        cax = fig.add_axes(((x0 - gap_in + 0.25) / width_in, bottom + 0.1 * row_in / fh, 0.15 / width_in,
+                            0.8 * row_in / fh))
+        bar = fig.colorbar(lc, cax=cax)
+        bar.set_label(clabel, fontsize=7.5)
+        if r == 1:  # plain numbers at 1, 2, 5 per decade: 10^x labels with minor ones would run off the figure
+            from matplotlib.ticker import FormatStrFormatter, LogLocator, NullFormatter
+
+            cax.yaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+            cax.yaxis.set_major_formatter(FormatStrFormatter("%g"))
+            cax.yaxis.set_minor_formatter(NullFormatter())
+        cax.tick_params(labelsize=7)
+        if r == 0:
+            handles, labels = ax.get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=7.5, frameon=False)
+    fig.suptitle(title or f"Vessel network, {len(names)} vessels", fontsize=10, y=1 - 0.18 / fh)
+    return _save(fig, path)
+
+
+def _polyline_middle(xyz: np.ndarray) -> np.ndarray:
+    """The point halfway along a polyline (by arc length)."""
+    seg = np.linalg.norm(np.diff(xyz, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    if s[-1] == 0:
+        return xyz[0]
+    return np.array([np.interp(0.5 * s[-1], s, xyz[:, k]) for k in range(3)])
+
+
+def territory_summary(shares, vessel_values, path: Path, *, reference: dict, distributions: bool) -> Path:
+    """Flow per territory beside the published shares, and (`distributions`) the vessels' mean pressure
+    and mean flow per territory.
+
+    shares: rows (scenario, territory, share) of analysis/territories.csv for the scenarios drawn;
+    reference: territory -> published share (anatomy.TERRITORY_SHARES); vessel_values: rows (territory,
+    p_mean_mmHg, q_mean_ml_s) of one scenario, one per vessel (box plots over the vessels)."""
+    terr = list(dict.fromkeys(shares["territory"]))
+    scen = list(dict.fromkeys(shares["scenario"]))
+    n_panels = 3 if distributions else 1
+    fig, axes = plt.subplots(1, n_panels, figsize=(4.6 * n_panels if distributions else 7.5, 4.4), squeeze=False)
+    ax = axes[0, 0]
+    colours = _scenario_colours(scen)
+    width = 0.8 / (len(scen) + 1)
+    x = np.arange(len(terr))
+    for i, sc in enumerate(scen):
+        g = shares[shares["scenario"] == sc].set_index("territory")
+        ax.bar(x + (i - 0.5 * len(scen)) * width, [100 * float(g.loc[t, "share"]) for t in terr], width,
+               color=colours[sc], label=f"model: {sc}")
+    ax.bar(x + 0.5 * len(scen) * width, [100 * reference.get(t, np.nan) for t in terr], width, color="white",
+           edgecolor="#566573", hatch="///", label="Zarrinkoob et al. 2015")
+    ax.set_xticks(x, terr, fontsize=7.5, rotation=30)
+    ax.set_ylabel("mean outflow of the territory's outlets\n[% of the total inflow]", fontsize=8)
+    ax.set_title("Flow per territory", fontsize=9)
+    ax.grid(alpha=0.3, axis="y")
+    ax.legend(fontsize=6.5)
+    if distributions:
+        groups = list(dict.fromkeys([t for t in terr if (vessel_values["territory"] == t).any()]))
+        data = {t: vessel_values[vessel_values["territory"] == t] for t in groups}
+        labels = [f"{t}\n({len(data[t])})" for t in groups]
+        rng = np.random.default_rng(0)
+        for ax, col, ylabel, log in ((axes[0, 1], "p_mean_mmHg", "mean pressure [mmHg]", False),
+                                     (axes[0, 2], "q_mean_ml_s", "|mean flow| [ml/s]", True)):
+            vals = [np.abs(data[t][col].to_numpy()) if log else data[t][col].to_numpy() for t in groups]
+            ax.boxplot(vals, tick_labels=labels, showfliers=False, widths=0.6)
+            for i, v in enumerate(vals):
+                ax.plot(i + 1 + 0.08 * rng.standard_normal(len(v)), v, ".", ms=3, alpha=0.5, color="#2471a3")
+            if log:
+                ax.set_yscale("log")
+            ax.set_ylabel(f"{ylabel} (one dot per vessel)", fontsize=8)
+            ax.tick_params(axis="x", labelsize=6.5, rotation=30)
+            ax.tick_params(axis="y", labelsize=7)
+            ax.grid(alpha=0.3, axis="y")
+        axes[0, 1].set_title(f"Mean pressure over the vessels ({scen[0]})", fontsize=9)
+        axes[0, 2].set_title(f"Mean flow over the vessels ({scen[0]})", fontsize=9)
     fig.tight_layout()
     return _save(fig, path)

@@ -1,27 +1,37 @@
 """The per-patient report: `results/<patient>/report.html` plus its figures as PNG files.
 
 Reads result files only: `sim/<scenario>/` (io/results.py), `analysis/` (computed in memory when the
-analyse stage has not run), and `geometry/qc.png` and the radius QC flags of `geometry/vessels.csv`
-when the geometry stage made them.
+analyse stage has not run), `geometry/qc.png` and the radius QC flags of `geometry/vessels.csv` when the
+geometry stage made them, and the patient's network.json (io/patient_network.py) for coordinates and
+territories.
+
+A network of any size gives a report of bounded size: the vessels drawn one by one are chosen by
+report/selection.py (every vessel of a network of up to 24, else the named circle-of-Willis vessels and
+the largest few); the others are in the territory summaries (analysis/territories.csv and distributions
+over the vessels) and in the linked CSV tables.
 """
 
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+import os
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import pandas as pd
 
-from .. import provenance
+from .. import anatomy, provenance
 from ..analysis.metrics import METRICS
 from ..analysis.tables import analyse_patient, scenario_order
+from ..analysis.territories import OTHER, TERRITORY_COLUMNS, territory_table, vessel_territories
 from ..errors import InputError
 from ..io.analysis_files import read_metrics
 from ..io.atomic import atomic_dir, atomic_write_text
+from ..io.patient_network import network_file, read_patient_network
 from ..io.results import find_simulations, read_simulation
 from . import figures
 from .html import data_uri, render, table_html
+from .selection import VesselSelection, merged_polylines, node_points, select_vessels, vessel_polylines
 
 
 @dataclass(frozen=True)
@@ -30,11 +40,30 @@ class Figure:
     title: str
     caption: str
     path: Path
+    vessels: tuple = ()  # the vessels drawn one by one (a row or a line each), where the figure has such
 
 
-def _analysis_tables(patient_results: Path, records):
-    """metrics, the WIA rows and the midpoint WIA series (scenario -> table): from analysis/ when present
-    and complete, else computed now."""
+@dataclass(frozen=True)
+class ReportPlan:
+    """What the report draws: the vessels one by one (selection), the network's coordinates (lines, from
+    `line_source`: 'centerlines', 'nodes', ..., or None and 'none'), each vessel's territory, and the
+    territory table (analysis/territories.csv)."""
+
+    selection: VesselSelection
+    lines: dict | None
+    line_source: str
+    territory: dict
+    territories: pd.DataFrame
+    network: dict | None = field(default=None, repr=False)
+
+
+#: outlets drawn in the impedance figure of a network whose drawn vessels end at none
+MAX_IMPEDANCE_OUTLETS = 6
+
+
+def _analysis_tables(patient_results: Path, records, network=None):
+    """metrics, the WIA rows, the midpoint WIA series (scenario -> table) and the territory table: from
+    analysis/ when present and complete, else computed now."""
     adir = patient_results / "analysis"
     scen = [r.scenario for r in records]
     if (adir / "metrics.csv").is_file() and all((adir / s / f).is_file() for s in scen
@@ -42,13 +71,65 @@ def _analysis_tables(patient_results: Path, records):
         metrics = read_metrics(adir / "metrics.csv")
         if sorted(metrics["scenario"].unique()) == sorted(scen):
             wia = pd.concat([pd.read_csv(adir / s / "wia.csv") for s in scen], ignore_index=True)
-            return metrics, wia, {s: pd.read_csv(adir / s / "wia_series.csv") for s in scen}
-    a = analyse_patient(records)
-    return a.metrics, pd.concat(list(a.wia.values()), ignore_index=True), a.wia_series
+            return (metrics, wia, {s: pd.read_csv(adir / s / "wia_series.csv") for s in scen},
+                    _territories(adir / "territories.csv", records, network))
+    a = analyse_patient(records, network)
+    return a.metrics, pd.concat(list(a.wia.values()), ignore_index=True), a.wia_series, a.territories
 
 
-def make_figures(patient_results: Path, records, metrics, wia_series: dict, fig_dir: Path) -> list[Figure]:
+def _territories(path: Path, records, network) -> pd.DataFrame:
+    """analysis/territories.csv when it covers every scenario; else computed from the summaries now (an
+    analysis written before the file existed)."""
+    if path.is_file():
+        t = pd.read_csv(path)
+        if set(TERRITORY_COLUMNS) <= set(t.columns) and set(t["scenario"]) == {r.scenario for r in records}:
+            return t
+    return pd.concat([territory_table(r, vessel_territories(r.case.network.vessels, network)) for r in records],
+                     ignore_index=True)
+
+
+def plan_report(records, territories: pd.DataFrame, network: dict | None) -> ReportPlan:
+    case = records[0].case
+    lines, source = vessel_polylines(case, network)
+    return ReportPlan(selection=select_vessels(case), lines=lines, line_source=source,
+                      territory=vessel_territories(case.network.vessels, network), territories=territories,
+                      network=network)
+
+
+def _drawn_note(sel: VesselSelection) -> str:
+    if sel.is_whole:
+        return ""
+    return (f" {len(sel.shown)} of {len(sel.shown) + len(sel.summarised)} vessels are drawn: the named "
+            "circle-of-Willis vessels and the largest; the others are in the territory summaries and metrics.csv.")
+
+
+def _wia_vessels(sel: VesselSelection) -> tuple:
+    """The vessels of the wave-intensity and metric-against-area-reduction figures: every vessel of a whole
+    network, else the named ones (the shown, if none has a circle name)."""
+    return sel.shown if sel.is_whole else (sel.named or sel.shown)
+
+
+def _impedance_nodes(case, sel: VesselSelection) -> set:
+    """Every outlet of a whole network; else the outlets at the ends of the drawn vessels, or where there
+    are none, those of the largest outlet vessels (MAX_IMPEDANCE_OUTLETS)."""
+    outlets = {b.node for b in case.boundaries if b.role == "impedance"}
+    if sel.is_whole:
+        return outlets
+    shown = set(sel.shown)
+    nodes = {n for v in case.network.vessels if v.name in shown for n in (v.from_node, v.to_node) if n in outlets}
+    if nodes:
+        return nodes
+    ends = sorted(((-(v.r_proximal_cm + v.r_distal_cm), n) for v in case.network.vessels
+                   for n in (v.from_node, v.to_node) if n in outlets))
+    return {n for _, n in ends[:MAX_IMPEDANCE_OUTLETS]}
+
+
+def make_figures(patient_results: Path, records, metrics, wia_series: dict, fig_dir: Path,
+                 plan: ReportPlan) -> list[Figure]:
     control = records[0]
+    sel = plan.selection
+    note = _drawn_note(sel)
+    named = list(_wia_vessels(sel))
     # waveform and wave-intensity figures show the hand-written scenarios; sweeps enter the metric figure
     shown = [r for r in records if "sweep" not in r.case.metadata] or records
     out = []
@@ -56,34 +137,95 @@ def make_figures(patient_results: Path, records, metrics, wia_series: dict, fig_
     if qc.is_file():
         out.append(Figure("qc", "Geometry quality control",
                           "Centerlines over the segmented lumen, coloured by vessel (geometry stage).", qc))
-    out.append(Figure("network", "Vessel network",
-                      "Vessels with their length and mean radius; inlets green, outlets purple with their boundary "
-                      "model; stenosed vessels red.",
-                      figures.network_schematic(control.case, fig_dir / "network.png")))
+    ctrl = metrics[metrics["scenario"] == control.scenario].set_index("vessel")
+    if plan.lines is not None:
+        case = control.case
+        at = node_points(plan.network)
+        inlet_nodes = {b.node for b in case.inlets}
+        outlet_nodes = {b.node for b in case.boundaries} - inlet_nodes
+        stenosed = sorted({v.name for r in records for v in r.case.network.vessels
+                           if any(s.area_reduction > 0 for s in v.stenoses)})
+        radius = {v.name: 5.0 * (v.r_proximal_cm + v.r_distal_cm) for v in case.network.vessels}
+        n_merged = sum(1 for m in case.metadata.get("short_vessels") or () if m.get("action") == "merged")
+        merged_note = (f" ({n_merged} short vessels the solver merged into their junctions in grey)" if n_merged
+                       else "")
+        if (plan.network or {}).get("frame"):
+            merged_note += " (turned from the file's frame into the anatomical one network.json gives)"
+        out.append(Figure(
+            "network", "Vessel network",
+            f"The network from its {plan.line_source} ({len(plan.lines)} vessels), seen from above and from "
+            f"the front{merged_note}; each vessel coloured by its mean pressure (top) and mean flow (bottom, log "
+            f"scale) at its midpoint in the control scenario {control.scenario}; line width grows with the radius; "
+            + ("names on every vessel" if sel.is_whole else "names on the circle-of-Willis vessels")
+            + "; inlets green triangles, outlets purple dots.",
+            figures.network_map(plan.lines, radius, ctrl["p_mean_mmHg"].to_dict(), ctrl["q_mean_ml_s"].to_dict(),
+                                fig_dir / "network_map.png", labelled=list(_wia_vessels(sel)),
+                                inlets=[at[n] for n in inlet_nodes if n in at],
+                                outlets=[at[n] for n in outlet_nodes if n in at], stenosed=stenosed,
+                                merged=merged_polylines(case, plan.network),
+                                title=f"{control.case.name.split('/')[0]}: vessel network, "
+                                      f"{len(case.network.vessels)} vessels"),
+            tuple(plan.lines)))
+    if plan.lines is None or sel.is_whole:
+        out.append(Figure("schematic", "Vessel network" if plan.lines is None else "Vessel graph",
+                          "Vessels with their length and mean radius; inlets green, outlets purple with their boundary "
+                          "model; stenosed vessels red." + ("" if sel.is_whole else
+                                                           " Labels on the named and largest vessels only."),
+                          figures.network_schematic(control.case, fig_dir / "network.png",
+                                                    labelled=None if sel.is_whole else set(sel.shown))))
+    has_territory = any(t for t in plan.territory.values())
+    if has_territory:
+        drawn = [r.scenario for r in shown][:4]
+        vessel_values = pd.DataFrame({"territory": [plan.territory.get(v) or OTHER for v in ctrl.index],
+                                      "p_mean_mmHg": ctrl["p_mean_mmHg"].to_numpy(),
+                                      "q_mean_ml_s": ctrl["q_mean_ml_s"].to_numpy()})
+        t = plan.territories
+        out.append(Figure(
+            "territories", "Territories",
+            ("" if sel.is_whole else "Left: ") + "The mean outflow of each territory's outlets as a share of the "
+            "total inflow (analysis/territories.csv; 'other': outlets of vessels with no territory, e.g. the "
+            "circle's own), beside Zarrinkoob et al. 2015's shares of the total cerebral flow (phase-contrast "
+            "MRI, 49 healthy elderly subjects)"
+            + ("." if sel.is_whole else
+               "; middle and right: the distribution of every vessel's midpoint mean pressure and mean flow per "
+               f"territory in {control.scenario} (boxes: quartiles and median; whiskers: 1.5 interquartile ranges; "
+               "the number of vessels under each name)."),
+            figures.territory_summary(t[t["scenario"].isin(drawn)], vessel_values, fig_dir / "territories.png",
+                                      reference=anatomy.TERRITORY_SHARES, distributions=not sel.is_whole)))
     out.append(Figure("positions", f"Pressure and flow along each vessel ({control.scenario})",
-                      "Inlet, midpoint and outlet of every vessel over the last cycle of the control scenario "
-                      "(thesis figures 5.3-5.9).", figures.pressure_flow_positions(control, fig_dir / "positions.png")))
+                      "Inlet, midpoint and outlet of every drawn vessel over the last cycle of the control scenario "
+                      "(thesis figures 5.3-5.9)." + note,
+                      figures.pressure_flow_positions(control, fig_dir / "positions.png", vessels=sel.shown),
+                      sel.shown))
     if len(shown) > 1:
         out.append(Figure("overlays", "Scenarios compared",
-                          "Midpoint pressure and flow of every vessel, one line per scenario (thesis figures 6.1-6.9)"
-                          + (" (the sweeps' scenarios are in the metric figure and tables)." if len(shown) < len(records)
-                             else "."), figures.scenario_overlays(shown, fig_dir / "overlays.png")))
+                          "Midpoint pressure and flow of every drawn vessel, one line per scenario (thesis figures "
+                          "6.1-6.9)" + (" (the sweeps' scenarios are in the metric figure and tables)."
+                                        if len(shown) < len(records) else ".") + note,
+                          figures.scenario_overlays(shown, fig_dir / "overlays.png", vessels=sel.shown), sel.shown))
     out.append(Figure("wia", "Separated wave intensity",
                       "FCW, FEW (forward, positive) and BCW, BEW (backward, negative) at each vessel's midpoint, "
                       "one row per vessel with the scenarios side by side along it on one intensity scale "
-                      "(thesis figures 6.4-6.12).",
-                      figures.wave_intensity_grid(shown, wia_series, fig_dir / "wave_intensity.png")))
+                      "(thesis figures 6.4-6.12)." + ("" if sel.is_whole else
+                                                      " The named circle-of-Willis vessels only; every vessel's "
+                                                      "numbers are in wia.csv and wia_series.csv."),
+                      figures.wave_intensity_grid(shown, wia_series, fig_dir / "wave_intensity.png", vessels=named),
+                      tuple(named)))
     if any(b.kind == "structured_tree" for r in shown for b in r.case.boundaries):
         out.append(Figure("impedance", "Outlet impedance",
                           "Modulus and phase of each outlet's input impedance (thesis figure 3.4): structured trees "
-                          "(their own recursion, and the passive fit the solver uses) and Windkessels.",
-                          figures.outlet_impedance(shown, fig_dir / "outlet_impedance.png")))
+                          "(their own recursion, and the passive fit the solver uses) and Windkessels."
+                          + ("" if sel.is_whole else " The outlets of the drawn vessels (else of the largest)."),
+                          figures.outlet_impedance(shown, fig_dir / "outlet_impedance.png",
+                                                   nodes=_impedance_nodes(control.case, sel))))
     if metrics["area_reduction"].nunique() > 1:
         out.append(Figure("sweep", "Metrics against area reduction",
                           "Each vessel's midpoint metrics against the stenosis area reduction of the scenario "
                           "(thesis figure 6.13); dashed and dotted lines: the sweeps' variants (e.g. outlet "
-                          "compliances scaled, thesis 6.6).",
-                          figures.metrics_vs_area_reduction(metrics, fig_dir / "metrics_vs_area_reduction.png")))
+                          "compliances scaled, thesis 6.6)." + ("" if sel.is_whole else
+                                                                 " The named circle-of-Willis vessels only."),
+                          figures.metrics_vs_area_reduction(metrics, fig_dir / "metrics_vs_area_reduction.png",
+                                                            vessels=named), tuple(named)))
     return out
 
 
@@ -131,16 +273,30 @@ def build_patient_report(patient_results: Path, out_file: Path, *, patient_dir: 
                          "as written by the workflow", source=str(patient_results))
     records = [read_simulation(d) for d in sims]
     records.sort(key=lambda r: scenario_order(r.case))  # the control first
-    metrics, wia, wia_series = _analysis_tables(patient_results, records)
+    network = read_patient_network(patient_results, patient_dir)
+    metrics, wia, wia_series, territories = _analysis_tables(patient_results, records, network)
     order = {r.scenario: i for i, r in enumerate(records)}
     metrics = metrics.sort_values(["scenario"], key=lambda s: s.map(order), kind="stable")
+    plan = plan_report(records, territories, network)
     fig_dir = Path(fig_dir) if fig_dir else Path(out_file).with_name("figures")
     with atomic_dir(fig_dir) as tmp:
-        html = _render(patient_results, records, metrics, wia, order, make_figures(patient_results, records,
-                                                                                    metrics, wia_series, tmp),
-                       patient_dir)
+        figs = make_figures(patient_results, records, metrics, wia_series, tmp, plan)
+        _write_manifest(tmp / "figures.json", figs, plan)
+        html = _render(patient_results, records, metrics, wia, order, figs, patient_dir, plan, Path(out_file))
     atomic_write_text(Path(out_file), html)
     return Path(out_file)
+
+
+def _write_manifest(path: Path, figs, plan: ReportPlan) -> None:
+    """figures/figures.json: what each figure draws (its file, and the vessels drawn one by one), and the
+    report's choice of vessels, for a reader (or a test) that wants to know without looking at pixels."""
+    sel = plan.selection
+    d = {"network_drawn_from": plan.line_source, "vessels_shown": list(sel.shown), "vessels_named": list(sel.named),
+         "vessels_summarised": list(sel.summarised),
+         "figures": [{"key": f.key, "title": f.title,
+                      "file": f.path.name if f.path.parent == path.parent else str(f.path),
+                      "vessels": list(f.vessels)} for f in figs]}
+    path.write_text(json.dumps(d, indent=1))
 
 
 #: vessels.csv columns shown for vessels with a radius QC flag (geometry/radius_qc.py)
@@ -149,8 +305,9 @@ GEOMETRY_QC_COLUMNS = {"name": "vessel", "label": "label", "qc_flags": "QC flags
                        "r_median_mm": "r median [mm]"}
 
 
-def _geometry_qc(patient_results: Path) -> dict | None:
-    """The vessels the geometry stage flagged (geometry/vessels.csv `qc_flags`); None without that column."""
+def _geometry_qc(patient_results: Path, sel: VesselSelection) -> dict | None:
+    """The vessels the geometry stage flagged (geometry/vessels.csv `qc_flags`); None without that column.
+    A summarised network lists the drawn vessels' flags only (and counts every flag)."""
     path = patient_results / "geometry" / "vessels.csv"
     if not path.is_file():
         return None
@@ -158,10 +315,13 @@ def _geometry_qc(patient_results: Path) -> dict | None:
     if "qc_flags" not in table.columns:
         return None
     flagged = table[table["qc_flags"].str.strip() != ""]
+    listed = flagged if sel.is_whole else flagged[flagged["name"].isin(sel.shown)]
     cols = [c for c in GEOMETRY_QC_COLUMNS if c in flagged.columns]
-    shown = flagged[cols].rename(columns=GEOMETRY_QC_COLUMNS)
-    return {"n_vessels": len(table), "n_flagged": len(flagged),
-            "table": table_html(shown, left=("vessel", "label", "QC flags")) if len(flagged) else None}
+    shown = listed[cols].rename(columns=GEOMETRY_QC_COLUMNS)
+    codes = flagged["qc_flags"].str.split(";").explode().str.strip().value_counts()
+    return {"n_vessels": len(table), "n_flagged": len(flagged), "n_listed": len(listed),
+            "by_code": ", ".join(f"{c} {n}" for c, n in codes.items() if c),
+            "table": table_html(shown, left=("vessel", "label", "QC flags")) if len(listed) else None}
 
 
 def _provenance_record(patient_results: Path) -> dict | None:
@@ -182,11 +342,54 @@ def _provenance_record(patient_results: Path) -> dict | None:
             "versions": table_html(pd.DataFrame([d.get("packages") or {}]))}
 
 
-def _render(patient_results, records, metrics, wia, order, figs, patient_dir) -> str:
-    glance, control = _glance(metrics)
+def _links(patient_results: Path, records, out_file: Path, network_path: Path | None = None) -> list[dict]:
+    """The per-vessel tables beside the report, as relative links (the report is one file; the tables stay
+    files a reader opens in a spreadsheet): only those that exist."""
+    adir = patient_results / "analysis"
+    items = [(adir / "metrics.csv", "every vessel's metrics, per scenario"),
+             (adir / "territories.csv", "flow per territory, per scenario"),
+             (adir / "sweep.csv", "the metrics against the swept parameter")]
+    for r in records:
+        items += [(adir / r.scenario / "wia.csv", f"{r.scenario}: wave intensity at every probe"),
+                  (adir / r.scenario / "wia_series.csv", f"{r.scenario}: wave-intensity series at every midpoint"),
+                  (r.sim_dir / "waveforms.csv", f"{r.scenario}: pressure and flow at every probe")]
+    items += [(patient_results / "geometry" / "vessels.csv", "the geometry stage's vessel table"),
+              (patient_results / "geometry" / "network.json", "the geometry stage's network")]
+    if network_path is not None and network_path.parent != patient_results / "geometry":
+        items.append((network_path, "the patient's network (coordinates and territories)"))
+    base = Path(out_file).resolve().parent
+    return [{"href": Path(os.path.relpath(p.resolve(), base)).as_posix(), "what": what} for p, what in items
+            if p.is_file()]
+
+
+def _territory_table(t: pd.DataFrame, order: dict) -> str:
+    """One row per territory: Zarrinkoob's share, the outlets and vessels, and each scenario's share and flow."""
+    t = t.sort_values("scenario", key=lambda s: s.map(order), kind="stable")
+    first = t[t["scenario"] == t["scenario"].iloc[0]].set_index("territory")
+    wide = pd.DataFrame({"territory": first.index,
+                         "Zarrinkoob 2015 [%]": 100 * first["zarrinkoob_share"].to_numpy(),
+                         "outlets": first["n_outlets"].to_numpy(), "vessels": first["n_vessels"].to_numpy()})
+    for sc, g in t.groupby("scenario", sort=False):
+        g = g.set_index("territory").reindex(first.index)
+        wide[f"{sc} [%]"] = 100 * g["share"].to_numpy()
+        wide[f"{sc} q [ml/s]"] = g["q_mean_ml_s"].to_numpy()
+    total = {"territory": "all outlets", "Zarrinkoob 2015 [%]": 100 * first["zarrinkoob_share"].sum(),
+             "outlets": int(first["n_outlets"].sum()), "vessels": int(first["n_vessels"].sum())}
+    for sc, g in t.groupby("scenario", sort=False):
+        total[f"{sc} [%]"] = 100 * g["share"].sum()
+        total[f"{sc} q [ml/s]"] = g["q_mean_ml_s"].sum()
+    return table_html(pd.concat([wide, pd.DataFrame([total])], ignore_index=True), left=("territory",))
+
+
+def _render(patient_results, records, metrics, wia, order, figs, patient_dir, plan: ReportPlan,
+            out_file: Path) -> str:
+    sel = plan.selection
+    drawn = set(sel.shown)
+    glance, control = _glance(metrics[metrics["vessel"].isin(drawn)])
     meta = records[0].case.metadata
     patient = str(meta.get("patient") or patient_results.name)
-    mid = _wia_midpoints(wia, order)
+    named = set(_wia_vessels(sel))
+    mid = _wia_midpoints(wia[wia["vessel"].isin(named)], order)
     solver_rows = [{"scenario": r.scenario, "converged": "yes" if r.summary["converged"] else "NO",
                     "cycles": r.summary["cycles"], "dt [s]": r.summary["dt_s"],
                     "probe sampling [ms]": 1e3 * r.sample_dt_s, "cells": r.summary["n_cells"],
@@ -200,6 +403,8 @@ def _render(patient_results, records, metrics, wia, order, figs, patient_dir) ->
     cases = pd.DataFrame(provenance.file_table([r.sim_dir / "case.json" for r in records]))
     versions = pd.DataFrame([provenance.package_versions()])
     metric_cols = ["scenario", "vessel", "area_reduction", *[m.name for m in METRICS]]
+    n_vessels = len(records[0].case.network.vessels)
+    has_territory = any(t for t in plan.territory.values())
     return render(
         "patient.html.j2", patient=patient, description=meta.get("patient_description") or "",
         n_scenarios=len(records), date=provenance.now_utc(), stenosed=sorted(
@@ -208,13 +413,16 @@ def _render(patient_results, records, metrics, wia, order, figs, patient_dir) ->
         glance_table=table_html(glance, left=("scenario",)),
         figures=[{"key": f.key, "title": f.title, "caption": f.caption, "data_uri": data_uri(f.path)} for f in figs],
         metric_doc="; ".join(f"{m.name} [{m.unit}]: {m.doc}" for m in METRICS) + ".",
-        metrics_table=table_html(metrics[metric_cols], left=("scenario", "vessel")),
+        metrics_table=table_html(metrics.loc[metrics["vessel"].isin(drawn), metric_cols], left=("scenario", "vessel")),
         wia_table=table_html(mid, left=("scenario", "vessel")),
+        n_vessels=n_vessels, n_drawn=len(sel.shown), n_named=len(named), whole=sel.is_whole,
+        territory_table=_territory_table(plan.territories, order) if has_territory else None,
+        links=_links(patient_results, records, out_file, network_file(patient_results, patient_dir)),
         sample_dt_ms=f"{1e3 * records[0].sample_dt_s:.3g}",
         solver_table=table_html(pd.DataFrame(solver_rows), left=("scenario", "converged")),
         solver_settings=json.dumps(records[0].case.solver.to_dict()),
         inputs=inputs, cases=table_html(cases, left=("path", "sha256")),
         git_revision=provenance.git_revision(), versions=table_html(versions),
         provenance_record=_provenance_record(patient_results),
-        references=meta.get("references") or [], geometry_qc=_geometry_qc(patient_results),
+        references=meta.get("references") or [], geometry_qc=_geometry_qc(patient_results, sel),
     )

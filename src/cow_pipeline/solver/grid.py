@@ -20,8 +20,12 @@ from ..physics.friction import friction_coefficients
 from ..physics.stenosis import young_tsai
 from ..physics import wall as wall_law
 from ..physics.wall import LAW_SIGN, taper_coefficients
+from . import budget
 
 MIN_NODES = 5
+# the fewest cells a vessel may have: each end extrapolates its outgoing characteristic from the two
+# nearest interior nodes (kernels._end_node), so both ends need two interior nodes of their own
+MIN_SHORT_CELLS = 3
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -44,6 +48,17 @@ class Probe:
     weight: float
 
 
+def vessel_cells(v, settings) -> int:
+    """Cells of a vessel: its own n_nodes - 1 when given (at least MIN_SHORT_CELLS: a short vessel that
+    short_vessels.py gave fewer cells so it does not set the network's step), else round(L / dz), or more
+    where the area changes by more than max_area_change_per_cell per cell, at least MIN_NODES - 1."""
+    if v.n_nodes:
+        return max(MIN_SHORT_CELLS, v.n_nodes - 1)
+    dlnA = abs(2.0 * math.log(v.r_distal_cm / v.r_proximal_cm))
+    return max(MIN_NODES - 1, round(v.length_cm / settings.dz_cm),
+               math.ceil(dlnA / settings.max_area_change_per_cell - 1e-9))
+
+
 def split_into_segments(case) -> tuple[list[Segment], list[list[int]], dict, list[list[int]]]:
     """Each vessel's segments (an interior stenosis cuts a vessel at the lesion) and its cell counts
     (dz, or enough cells that the area changes by at most max_area_change_per_cell per cell), the
@@ -60,18 +75,14 @@ def split_into_segments(case) -> tuple[list[Segment], list[list[int]], dict, lis
         cuts = sorted(s.position_fraction * v.length_cm for s in v.stenoses
                       if s.at == "interior" and s.area_reduction > 0)
         bounds = [0.0] + cuts + [v.length_cm]
-        if v.n_nodes:
-            n_total_cells = v.n_nodes - 1
-        else:
-            dlnA = abs(2.0 * math.log(v.r_distal_cm / v.r_proximal_cm))
-            n_total_cells = max(1, round(v.length_cm / settings.dz_cm),
-                                math.ceil(dlnA / settings.max_area_change_per_cell - 1e-9))
+        n_total_cells = vessel_cells(v, settings)
+        floor = min(MIN_NODES - 1, n_total_cells) if v.n_nodes else MIN_NODES - 1
         ids = []
         for a, b in zip(bounds[:-1], bounds[1:]):
             if b - a <= 0:
                 raise InputError("two interior stenoses at the same position", source=case.source,
                                  field=f"vessels[{v.name}].stenoses")
-            cells = max(MIN_NODES - 1, round(n_total_cells * (b - a) / v.length_cm))
+            cells = max(floor, round(n_total_cells * (b - a) / v.length_cm))
             ids.append(len(segments))
             segments.append(Segment(vessel=vi, x0_cm=a, x1_cm=b, n=cells + 1))
         seg_of_vessel.append(ids)
@@ -119,6 +130,7 @@ class Grid:
         self.case = case
         self.rho = case.blood.density_g_cm3
         self.segments, self.seg_of_vessel, self.end_losses, internal_junctions = split_into_segments(case)
+        budget.check_grid(case, self.segments)  # before any array of the grid's size exists
         self._build_node_arrays()
         self._build_wall_arrays()
         self._build_junctions(internal_junctions)
@@ -287,7 +299,11 @@ class Grid:
     def cycle_stable_dt(self, ranges) -> float:
         """The CFL bound over the pressure range each vessel is expected to see in a cycle
         (`start.pressure_range`): min over the states (p_low, q_max) and (p_high, q_max)."""
-        dts = []
+        return min(self.max_stable_dt(A, Q) for A, Q in self.cycle_states(ranges))
+
+    def cycle_states(self, ranges) -> list[tuple[np.ndarray, np.ndarray]]:
+        """(A, Q) at every node in the states (p_low, q_max) and (p_high, q_max) of `ranges`."""
+        states = []
         for pick in (0, 1):
             A = np.empty(self.n_nodes_total)
             Q = np.empty(self.n_nodes_total)
@@ -298,8 +314,8 @@ class Grid:
                 A[o:o + n] = wall_law.area_from_pressure_array(p, self.A0[o:o + n], self.f[o:o + n],
                                                                self.seg_law[si], self.seg_p0[si], min_stretch=0.3)
                 Q[o:o + n] = lo_hi_q[2]
-            dts.append(self.max_stable_dt(A, Q))
-        return min(dts)
+            states.append((A, Q))
+        return states
 
     def area_at(self, p: np.ndarray) -> np.ndarray:
         """The area at every node at pressures p (one per node) [cm^2]: physics/wall.py's tube law, its

@@ -11,7 +11,7 @@ import numpy as np
 from ..errors import InputError, NumericalError
 from ..physics import wall as wall_law
 from ..units import MMHG_DYN_CM2
-from . import kernels
+from . import budget, kernels
 from .grid import Grid
 from .slow_modes import correct_after_cycle, slow_modes
 from .start import initial_state, mean_state, pressure_range
@@ -78,13 +78,22 @@ class Simulation:
         self.A_init, self.Q_init, self.bstate_init, self.xprev_init = A, Q, bstate, xprev
         self.slow_modes = (slow_modes(g, *mean_state(g, s.start_harmonics))
                            if s.start == "steady" and s.slow_mode_correction else None)
-        dt_bound = min(g.max_stable_dt(A, Q), g.cycle_stable_dt(pressure_range(g, n_harmonics=s.start_harmonics)))
+        cycle_states = g.cycle_states(pressure_range(g, n_harmonics=s.start_harmonics))
+        dt_bound = min(g.max_stable_dt(A, Q), *(g.max_stable_dt(a, q) for a, q in cycle_states))
         self.dt_bound = dt_bound
+        # the node that sets the step, named when the step is unstable or too small for the limits
+        self.step_setter = budget.step_setter(g, [("the start state", A, Q),
+                                                  ("the low pressures expected in a cycle", *cycle_states[0]),
+                                                  ("the high pressures expected in a cycle", *cycle_states[1])])
+        if not (math.isfinite(dt_bound) and dt_bound > 0):
+            raise NumericalError(f"the start gives no finite stable step ({dt_bound!r} s): "
+                                 f"{self.step_setter.describe()}; check that vessel and the boundary conditions")
         if s.dt_s is not None:
             if s.dt_s > dt_bound:
                 raise InputError(
                     f"time step {s.dt_s:.4g} s is above the CFL bound (2.22) dz/max|u+-c| = {dt_bound:.4g} s "
-                    f"over the pressure range expected in a cycle; accepted: dt_s <= {dt_bound:.4g} or leave dt_s out",
+                    f"over the pressure range expected in a cycle ({self.step_setter.describe()}); accepted: "
+                    f"dt_s <= {dt_bound:.4g} or leave dt_s out",
                     source=case.source, field="solver.dt_s")
             dt_target = s.dt_s
         else:
@@ -96,12 +105,16 @@ class Simulation:
         s, g, T = self.case.solver, self.grid, self.period_s
         # the period is a whole number of steps (dt lowered by less than one part in nsteps); stored samples
         # are interpolated between steps, so the storage interval costs no step (issue 7)
-        self.nsteps = max(1, int(math.ceil(T / dt_target - 1e-9)))
-        self.n_store = max(1, int(round(T / s.store_dt_s)))
-        self.store_t = np.arange(self.n_store) * (T / self.n_store)
+        nsteps = max(1, int(math.ceil(T / dt_target - 1e-9)))
+        n_store = max(1, int(round(T / s.store_dt_s)))
         # probes at every step for wave intensity (solver.probe_sampling = step), else with the fields
+        n_probe = nsteps if s.probe_sampling == "step" else n_store
+        # steps and memory against solver.max_steps_per_cycle / max_memory_gib, before any of it is allocated
+        budget.check_run(self.case, g, period_s=T, dt_s=T / nsteps, nsteps=nsteps, n_probe_samples=n_probe,
+                         n_store=n_store, setter=self.step_setter)
+        self.nsteps, self.n_store, self.n_probe = nsteps, n_store, n_probe
+        self.store_t = np.arange(self.n_store) * (T / self.n_store)
         self.probe_every_step = s.probe_sampling == "step"
-        self.n_probe = self.nsteps if self.probe_every_step else self.n_store
         self.dt = T / self.nsteps
         # prescribed waveforms sampled at every step of the cycle (t^0 .. t^nsteps)
         t = np.arange(self.nsteps + 1) * self.dt
