@@ -36,13 +36,12 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from . import anatomy
+from . import anatomy, steady_network
 from .case import Case
 from .errors import InputError
 from .network import STENOSIS_SPEC, Blood, Friction, Network, Stenosis, Vessel, Wall
 from .params import REQUIRED, Param, check_number, parse_block
 from .physics import structured_tree as st
-from .physics.friction import friction_coefficients
 from .physics.boundary import TREE_SPEC, FlowInlet, ResistanceOutlet, StructuredTreeOutlet, Windkessel3
 from .physics.boundary import C_RANGE, C_WHY, P_OUT_MMHG, P_OUT_WHY, R_RANGE, R_WHY
 from .physics.inflow import FLOW_ML_S, PERIOD_S, TIME_S, PeriodicWaveform
@@ -166,6 +165,19 @@ SCENARIO_SPEC = (
 )
 
 
+def _steady_pressures(network, boundaries, blood):
+    """The steady pressures of the network with these boundaries, computed when first asked for."""
+    period = next((b.waveform.period_s for b in boundaries if isinstance(b, FlowInlet)), None)
+    cache = {}
+
+    def get():
+        if "p" not in cache:
+            cache["p"] = steady_network.pressures_with_boundaries(network, boundaries, blood=blood,
+                                                                  period_s=period or 1.0)
+        return cache["p"]
+    return get
+
+
 def _vessels_named(*blocks) -> frozenset:
     """Every `vessel:` value in the scenarios' and sweeps' blocks (stenoses, outlets): vessels kept whole."""
     out, todo = set(), list(blocks)
@@ -265,15 +277,6 @@ def build_cases(patient_yaml, *, vessel_rows=None) -> list[Case]:
             raise InputError("no geometry: give vessel_table or network_json (or run the geometry stage)",
                              source=src, field="vessel_table")
     network = network_from_rows(vessel_rows, wall=wall, friction=friction, source=src)
-    base_settings = SolverSettings.from_dict(p["solver"] or {}, source=src)
-    merged = []
-    if base_settings.fit_short_vessels:
-        network, merged = fit_short_vessels(network, base_settings, rho=blood.density_g_cm3,
-                                            keep=_vessels_named(p["scenarios"], p["sweeps"]))
-        if merged:
-            warnings.warn(f"{src}: {len(merged)} short vessel(s) given fewer cells or merged into their junctions, "
-                          f"so that they do not set the network's time step (solver.fit_short_vessels): "
-                          f"{describe_merged(merged)}", stacklevel=2)
     by_name = {v.name: v for v in network.vessels}
 
     def node_of(block, d, end):
@@ -292,6 +295,17 @@ def build_cases(patient_yaml, *, vessel_rows=None) -> list[Case]:
         boundaries.append(_outlet(f"outlets[{i}]", raw, network, node_of, blood=blood, src=src))
     if p["outlets_auto"] is not None:
         boundaries += _auto_outlets(network, boundaries, p["outlets_auto"], blood=blood, src=src)
+    base_settings = SolverSettings.from_dict(p["solver"] or {}, source=src)
+    merged = []
+    if base_settings.fit_short_vessels:
+        network, merged = fit_short_vessels(network, base_settings, rho=blood.density_g_cm3,
+                                            keep=_vessels_named(p["scenarios"], p["sweeps"]),
+                                            steady_pressure=_steady_pressures(network, boundaries, blood))
+        if merged:
+            warnings.warn(f"{src}: {len(merged)} short vessel(s) given fewer cells or merged into their junctions, "
+                          f"so that they do not set the network's time step (solver.fit_short_vessels): "
+                          f"{describe_merged(merged)}", stacklevel=2)
+        by_name = {v.name: v for v in network.vessels}
     base_solver = p["solver"] or {}
     scenarios = p["scenarios"] or [{"name": "baseline"}]
     cases = []
@@ -580,46 +594,20 @@ def _auto_tree(node, r_root, R_target, p_out, tree_opts, *, blood, src):
     return StructuredTreeOutlet(**{**base.__dict__, "r_min_cm": best[1], "lrr": best[2]})
 
 
-def vessel_resistance(v, blood, period_s: float, n: int = 33) -> float:
-    """Mean-flow (viscous) resistance of a vessel at its reference area [dyn s/cm^5]: the integral of the
-    solver's friction rho K_R(A0) / A0^2 along it (physics/friction.py; thesis (2.7)-(2.9)), Simpson's rule."""
-    kr_const, kr_sqrt = friction_coefficients(v.friction, blood.nu_cm2_s, period_s)
-    x = np.linspace(0.0, v.length_cm, n)
-    A0 = math.pi * np.asarray(v.r0_cm(x), float) ** 2
-    per_cm = blood.density_g_cm3 * (kr_const + kr_sqrt * np.sqrt(A0)) / A0**2
-    h = v.length_cm / (n - 1)
-    return float(h / 3.0 * (per_cm[0] + per_cm[-1] + 4.0 * per_cm[1:-1:2].sum() + 2.0 * per_cm[2:-1:2].sum()))
-
-
 def _mean_pressure_drops(network, given, q_out: dict, *, blood) -> dict:
-    """Mean pressure drop [dyn/cm^2] from the inlets to each automatic outlet node in the steady state: the
-    Kirchhoff solve of the vessels' viscous resistances (`vessel_resistance`) with the inlets' mean flows in
-    and q_out out; in each system the pressures are referred to its flow-weighted mean inlet pressure."""
-    nodes = list(network.nodes)
-    idx = {n: i for i, n in enumerate(nodes)}
+    """Mean pressure drop [dyn/cm^2] from the inlets to each automatic outlet node in the steady state
+    (steady_network.py) with the inlets' mean flows in and q_out out; in each system the pressures are
+    referred to its flow-weighted mean inlet pressure."""
     inflow = {b.node: b.mean_flow() for b in given if isinstance(b, FlowInlet)}
     period = next(b.waveform.period_s for b in given if isinstance(b, FlowInlet))
-    G = np.zeros((len(nodes), len(nodes)))
-    for v in network.vessels:
-        g = 1.0 / vessel_resistance(v, blood, period)
-        a, b = idx[v.from_node], idx[v.to_node]
-        G[a, a] += g
-        G[b, b] += g
-        G[a, b] -= g
-        G[b, a] -= g
-    rhs = np.zeros(len(nodes))
-    for n, q in inflow.items():
-        rhs[idx[n]] += q
-    for n, q in q_out.items():
-        rhs[idx[n]] -= q
-    p = np.linalg.lstsq(G, rhs, rcond=None)[0]  # singular by a constant per system: the least-norm solution
+    p = steady_network.pressures_with_outflows(network, inflow, q_out, blood=blood, period_s=period)
     system = _systems(network)
     ref = {}
     for k in set(system.values()):
         ins = [n for n in inflow if system[n] == k]
         w = sum(inflow[n] for n in ins)
-        ref[k] = sum(inflow[n] * p[idx[n]] for n in ins) / w if w > 0 else 0.0
-    return {n: float(ref[system[n]] - p[idx[n]]) for n in q_out}
+        ref[k] = sum(inflow[n] * p[n] for n in ins) / w if w > 0 else 0.0
+    return {n: float(ref[system[n]] - p[n]) for n in q_out}
 
 
 # an automatic outlet this wide (against the widest inlet of its system) taking this share of its system's

@@ -26,6 +26,11 @@ SOLVER_SPEC = (
               "metadata lists what was changed)"),
     Param(name="short_vessel_step_ratio", unit="-", default=0.8, check="unit_interval",
           doc="fit_short_vessels: the share of the rest of the network's step below which a vessel is fitted"),
+    Param(name="short_vessel_max_drop_mmHg", unit="mmHg", default=0.1, check="nonnegative", range=(0.0, 10.0),
+          why="merging a vessel loses its mean pressure drop everywhere downstream: 0.1 mmHg is 0.1-0.2 % of "
+              "cerebral arterial pressures, within the 0.5 % the grid is held to",
+          doc="fit_short_vessels: a vessel too short even for three cells is merged into one junction only "
+              "where its steady mean pressure drop is below this; otherwise it keeps three cells"),
     Param(name="short_vessel_area_change", unit="-", default=0.07, check="positive", range=(0.01, 1.0),
           why="the scheme's error in a tapered vessel grows as (d ln A0)^2 per cell: 0.06 % at 0.05, 2.6 % at 0.34",
           doc="fit_short_vessels: the most |ln(A0(x+dx)/A0(x))| per cell a fitted vessel may have. On BraVa "
@@ -114,6 +119,7 @@ class SolverSettings:
     fit_short_vessels: bool = _DEFAULT["fit_short_vessels"]
     short_vessel_step_ratio: float = _DEFAULT["short_vessel_step_ratio"]
     short_vessel_area_change: float = _DEFAULT["short_vessel_area_change"]
+    short_vessel_max_drop_mmHg: float = _DEFAULT["short_vessel_max_drop_mmHg"]
     dt_s: float | None = _DEFAULT["dt_s"]
     cfl: float = _DEFAULT["cfl"]
     min_cycles: int = _DEFAULT["min_cycles"]

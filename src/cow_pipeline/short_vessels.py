@@ -16,10 +16,12 @@ step dz itself allows (the smallest dx / c0 of the vessels at least four dz long
    (2.17): a tapered vessel keeps the cells its taper needs, and may still set the step); what it
    contributes, its resistance, inertance and volume, stays whole;
 2. if three cells are still too short and it is *internal* (junctions at both ends), it is contracted:
-   its two end nodes become one junction (the solver takes any number of vessels at a node); only its
-   viscous resistance is lost, a fraction of a per cent of its path's for such a vessel. A terminal
-   vessel keeps its outlet and is never merged, nor one whose contraction would join two nodes another
-   vessel already joins (a loop onto itself), nor one a scenario names (a stenosis on it).
+   its two end nodes become one junction (the solver takes any number of vessels at a node), losing its
+   viscous pressure drop; so only where that drop in the steady state with the case's boundaries
+   (steady_network.py) is below `short_vessel_max_drop_mmHg` (0.1 mmHg). A narrow short vessel carrying
+   much flow (BraVa BG0002: 0.9 mm at r 0.31 mm, 0.36 ml/s, 3.3 mmHg) keeps three cells and may set the
+   step. A terminal vessel keeps its outlet and is never merged, nor one whose contraction would join two
+   nodes another vessel already joins (a loop onto itself), nor one a scenario names (a stenosis on it).
 
 Steps are compared at the reference state, c0 = sqrt(f / (2 rho)) (physics/wall.py); the solver's own
 bound then holds at the cycle's pressures. What was changed is written into the case's metadata and
@@ -35,6 +37,7 @@ from dataclasses import dataclass
 from .network import Network
 from .physics.wall import wave_speed0
 from .solver.grid import MIN_NODES, MIN_SHORT_CELLS, vessel_cells
+from .units import MMHG_DYN_CM2
 
 
 @dataclass(frozen=True)
@@ -69,10 +72,13 @@ def _wave_speed(v, rho: float) -> float:
     return max(float(wave_speed0(v.wall.f_dyn_cm2(r), rho)) for r in rs)
 
 
-def fit_short_vessels(network: Network, settings, *, rho: float,
-                      keep=frozenset()) -> tuple[Network, list[ShortVessel]]:
+def fit_short_vessels(network: Network, settings, *, rho: float, keep=frozenset(),
+                      steady_pressure=None) -> tuple[Network, list[ShortVessel]]:
     """The network with its short vessels given fewer cells or merged (module docstring), and what was
-    changed. Vessels named in `keep` (a scenario places a stenosis on them) are left as they are."""
+    changed. Vessels named in `keep` (a scenario places a stenosis on them) are left as they are.
+    `steady_pressure()` gives the node pressures of the steady state with the case's boundaries
+    (steady_network.py): a vessel whose mean pressure drop is above settings.short_vessel_max_drop_mmHg is
+    never merged (it gets three cells)."""
     ratio = settings.short_vessel_step_ratio
     inc = network.incidence()
     c = {v.name: _wave_speed(v, rho) for v in network.vessels}
@@ -113,7 +119,11 @@ def fit_short_vessels(network: Network, settings, *, rho: float,
         internal = len(inc[v.from_node]) > 1 and len(inc[v.to_node]) > 1
         parallel = [w for w in network.vessels if w.name != v.name and w.name not in dropped
                     and {root(w.from_node), root(w.to_node)} == {a, b}]
-        if not internal or a == b or parallel:
+        drop = 0.0
+        if steady_pressure is not None:
+            p = steady_pressure()
+            drop = abs(p[v.from_node] - p[v.to_node]) / MMHG_DYN_CM2
+        if not internal or a == b or parallel or drop > settings.short_vessel_max_drop_mmHg:
             cells[v.name] = MIN_SHORT_CELLS  # the best it can do; it still sets the step
             changed.append(ShortVessel(v.name, "cells", v.from_node, v.to_node, v.length_cm, r_mean,
                                        MIN_SHORT_CELLS, step[v.name], step_rest))
