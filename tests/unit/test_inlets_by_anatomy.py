@@ -155,5 +155,7 @@ def test_a_trunk_wide_outlet_is_named(tmp_path):
     (tmp_path / "patient.yaml").write_text(
         "patient: y\nvessel_table: vessels.csv\ninlets: [{node: in, fourier: {period_s: 1.0, a: [6.0]}}]\n"
         "outlets_auto: {kind: windkessel3, mean_pressure_mmHg: 90, p_out_mmHg: 10}\n")
-    with pytest.warns(UserWarning, match="vessel 'other_ICA'.*inflow trunk"):
+    with pytest.warns(UserWarning, match="vessel 'other_ICA'.*inflow trunk") as caught:
         build_cases(tmp_path / "patient.yaml")
+    named = [str(w.message) for w in caught if "inflow trunk" in str(w.message)]
+    assert len(named) == 1 and "MCA" not in named[0]  # the wide end alone, not the MCA or ACA
