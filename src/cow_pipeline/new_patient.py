@@ -24,6 +24,11 @@ from pathlib import Path
 
 from . import __version__, anatomy, workflow_snakefile
 from .errors import InputError
+# the geometry stage's own tests of what a file is (geometry/__init__.py), so the two agree
+from .geometry import _has_lines_only, _is_table
+from .io.labelmap import is_labelmap_path
+from .io.network_json import read_network
+from .io.vessel_table import read_vessel_table
 from .patient_folder import PATIENT_FILE
 
 #: the bundled ICA waveform shape (its README: made by tools/make_ica_inflow.py after Kang 2023 5.2, 6.4)
@@ -51,8 +56,6 @@ class InputKind:
 
 def input_kind(path: Path) -> InputKind:
     """What `path` is, as the geometry stage would read it (geometry.extract's order of tests)."""
-    from .io.labelmap import is_labelmap_path
-
     name = path.name.lower()
     if path.is_dir() and not any(path.glob("*.mrk.json")):
         raise InputError("the folder holds no *.mrk.json curve; accepted: a file, or a folder of 3D Slicer markups "
@@ -65,24 +68,16 @@ def input_kind(path: Path) -> InputKind:
     if is_labelmap_path(path):
         return InputKind("geometry", "a label map")
     if name.endswith(".json"):
-        from .io.network_json import read_network
-
         read_network(path)  # checked now: the folder must not be written around a broken network
         return InputKind("network_json", "a vessel network (network.json)")
     if name.endswith(".swc"):
         return InputKind("geometry", "SWC centerlines (a vessel tree)")
     if path.suffix.lower() in TABLE_SUFFIXES:
-        from .geometry import _is_table
-
         if _is_table(path) == "vessel_table":
-            from .io.vessel_table import read_vessel_table
-
             read_vessel_table(path)
             return InputKind("vessel_table", "a vessel table")
         return InputKind("geometry", "a Slicer centerline properties table")
     if path.suffix.lower() in POLYDATA_SUFFIXES:
-        from .geometry import _has_lines_only
-
         if _has_lines_only(path):
             return InputKind("geometry", "centerlines (polylines with a radius array)")
         return InputKind("geometry", "a lumen surface")

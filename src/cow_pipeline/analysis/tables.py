@@ -21,6 +21,7 @@ import numpy as np
 import pandas as pd
 
 from ..case import Case
+from ..io.patient_network import read_patient_network, results_folder_of
 from ..io.results import SimulationRecord
 from .metrics import METRICS, scenario_metrics
 from .territories import territory_table, vessel_territories
@@ -130,8 +131,6 @@ def analyse_patient(records: list[SimulationRecord], network: dict | None = None
     beside the results (io/patient_network.py), else the territories follow the vessels' labels."""
     records = sorted(records, key=lambda r: scenario_order(r.case))
     if network is None:
-        from ..io.patient_network import read_patient_network, results_folder_of
-
         folder = results_folder_of(records[0].sim_dir) if records else None
         network = read_patient_network(folder) if folder is not None else None
     metrics = pd.DataFrame([row for rec in records for row in scenario_metrics(rec)])

@@ -5,7 +5,8 @@ Where it is looked for, in order:
 
 1. `results/<patient>/geometry/network.json`, written by the geometry stage;
 2. the file `network_json:` of the patient's `patient.yaml` names (when the patient folder is known:
-   `cow-pipeline report --patient-dir`, which the workflow passes).
+   `cow-pipeline report --patient-dir`, which the workflow passes; the report resolves it with
+   patient_folder.plan_patient, the one reader of a patient folder's plan).
 
 A patient given as a vessel table has neither; everything that uses the network then does without it.
 """
@@ -17,27 +18,20 @@ from pathlib import Path
 from .network_json import read_network
 
 
-def network_file(patient_results: Path, patient_dir: Path | None = None) -> Path | None:
-    """The network.json that describes these results, or None."""
+def network_file(patient_results: Path, network_json: Path | None = None) -> Path | None:
+    """The network.json that describes these results, or None: the geometry stage's, else `network_json`
+    (the file the patient's `network_json:` names, resolved by the caller from its patient folder plan)."""
     geo = Path(patient_results) / "geometry" / "network.json"
     if geo.is_file():
         return geo
-    if patient_dir is not None and (Path(patient_dir) / "patient.yaml").is_file():
-        import yaml
-
-        try:
-            d = yaml.safe_load((Path(patient_dir) / "patient.yaml").read_text()) or {}
-        except yaml.YAMLError:
-            return None  # the check and cases stages name that error; the report draws without coordinates
-        name = d.get("network_json") if isinstance(d, dict) else None
-        if isinstance(name, str) and (Path(patient_dir) / name).is_file():
-            return Path(patient_dir) / name
+    if network_json is not None and Path(network_json).is_file():
+        return Path(network_json)
     return None
 
 
-def read_patient_network(patient_results: Path, patient_dir: Path | None = None) -> dict | None:
+def read_patient_network(patient_results: Path, network_json: Path | None = None) -> dict | None:
     """network_file's content (checked as network.json), or None where there is none."""
-    path = network_file(patient_results, patient_dir)
+    path = network_file(patient_results, network_json)
     return read_network(path) if path is not None else None
 
 

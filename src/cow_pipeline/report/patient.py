@@ -24,11 +24,12 @@ from .. import anatomy, provenance
 from ..analysis.metrics import METRICS
 from ..analysis.tables import analyse_patient, scenario_order
 from ..analysis.territories import OTHER, TERRITORY_COLUMNS, territory_table, vessel_territories
-from ..errors import InputError
+from ..errors import CowError, InputError
 from ..io.analysis_files import read_metrics
 from ..io.atomic import atomic_dir, atomic_write_text
 from ..io.patient_network import network_file, read_patient_network
 from ..io.results import find_simulations, read_simulation
+from ..patient_folder import plan_patient
 from . import figures
 from .html import data_uri, render, table_html
 from .selection import VesselSelection, merged_polylines, node_points, select_vessels, vessel_polylines
@@ -264,6 +265,18 @@ def _glance(metrics: pd.DataFrame) -> tuple[pd.DataFrame, str]:
     return pd.DataFrame(rows).fillna("–"), control
 
 
+def _network_json_of(patient_dir: Path | None) -> Path | None:
+    """The network.json a patient folder's patient.yaml names (`network_json:`), or None: no folder, another
+    kind of network, or a folder that cannot be planned (its check and cases stages name why)."""
+    if patient_dir is None:
+        return None
+    try:
+        plan = plan_patient(Path(patient_dir))
+    except CowError:
+        return None
+    return plan.network_file if plan.network == "network_json" else None
+
+
 def build_patient_report(patient_results: Path, out_file: Path, *, patient_dir: Path | None = None,
                          fig_dir: Path | None = None) -> Path:
     patient_results = Path(patient_results)
@@ -273,7 +286,8 @@ def build_patient_report(patient_results: Path, out_file: Path, *, patient_dir: 
                          "as written by the workflow", source=str(patient_results))
     records = [read_simulation(d) for d in sims]
     records.sort(key=lambda r: scenario_order(r.case))  # the control first
-    network = read_patient_network(patient_results, patient_dir)
+    network_json = _network_json_of(patient_dir)
+    network = read_patient_network(patient_results, network_json)
     metrics, wia, wia_series, territories = _analysis_tables(patient_results, records, network)
     order = {r.scenario: i for i, r in enumerate(records)}
     metrics = metrics.sort_values(["scenario"], key=lambda s: s.map(order), kind="stable")
@@ -417,7 +431,7 @@ def _render(patient_results, records, metrics, wia, order, figs, patient_dir, pl
         wia_table=table_html(mid, left=("scenario", "vessel")),
         n_vessels=n_vessels, n_drawn=len(sel.shown), n_named=len(named), whole=sel.is_whole,
         territory_table=_territory_table(plan.territories, order) if has_territory else None,
-        links=_links(patient_results, records, out_file, network_file(patient_results, patient_dir)),
+        links=_links(patient_results, records, out_file, network_file(patient_results, _network_json_of(patient_dir))),
         sample_dt_ms=f"{1e3 * records[0].sample_dt_s:.3g}",
         solver_table=table_html(pd.DataFrame(solver_rows), left=("scenario", "converged")),
         solver_settings=json.dumps(records[0].case.solver.to_dict()),
