@@ -181,6 +181,11 @@ def make_figures(patient_results: Path, records, metrics, wia_series: dict, fig_
                                       "p_mean_mmHg": ctrl["p_mean_mmHg"].to_numpy(),
                                       "q_mean_ml_s": ctrl["q_mean_ml_s"].to_numpy()})
         t = plan.territories
+        reached = sorted({tt for tt in plan.territory.values() if tt in anatomy.TERRITORIES})
+        partial = (f" This network reaches {len(reached)} of the six territories ({', '.join(reached)}): it carries "
+                   "only part of the cerebral flow, so its shares cannot match Zarrinkoob's one for one."
+                   if len(reached) < len(anatomy.TERRITORIES) else "")
+        first_four = f" The first four of {len(shown)} scenarios are drawn." if len(shown) > 4 else ""
         out.append(Figure(
             "territories", "Territories",
             ("" if sel.is_whole else "Left: ") + "The mean outflow of each territory's outlets as a share of the "
@@ -190,7 +195,7 @@ def make_figures(patient_results: Path, records, metrics, wia_series: dict, fig_
             + ("." if sel.is_whole else
                "; middle and right: the distribution of every vessel's midpoint mean pressure and mean flow per "
                f"territory in {control.scenario} (boxes: quartiles and median; whiskers: 1.5 interquartile ranges; "
-               "the number of vessels under each name)."),
+               "the number of vessels under each name).") + partial + first_four,
             figures.territory_summary(t[t["scenario"].isin(drawn)], vessel_values, fig_dir / "territories.png",
                                       reference=anatomy.TERRITORY_SHARES, distributions=not sel.is_whole)))
     out.append(Figure("positions", f"Pressure and flow along each vessel ({control.scenario})",
