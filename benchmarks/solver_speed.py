@@ -6,7 +6,8 @@ Cases: the bundled thesis model at the thesis's resolution (dz = 1 mm, dt = 1.6e
 2007 circle of Willis and ADAN56 (openBF files in tests/data/openbf) at dz = 1 mm with the CFL time
 step. The first cycle of each case is run once untimed (compilation, warm caches); then `--cycles`
 cycles are timed with no field storage, `--repeats` times; the best (least disturbed) run is printed,
-with the median beside it. A cell update is one grid node advanced by one time step.
+with the median beside it. A cell update is one grid node advanced by one time step (or substep: a vessel
+that takes substeps, solver/substeps.py, counts each; `--no-subcycle` runs every case with one step).
 Targets (issue 2): ADAN56 under 1 s per cycle, every case under 20 ns per cell update. The last two
 columns run each case as a user does (its own tolerances and max_cycles) to the periodic state: cycles
 and seconds; a structured-tree run should cost at most twice the Windkessel run (issue 7).
@@ -51,10 +52,13 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cycles", type=int, default=3)
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--no-subcycle", action="store_true", help="one step for every vessel (solver.subcycle off)")
     args = ap.parse_args()
-    print(f"{'case':52s} {'nodes':>6s} {'steps/cycle':>11s} {'dt [s]':>9s} {'s/cycle':>8s} {'ns/update':>9s} "
-          f"{'(median)':>9s} {'cycles':>6s} {'s to periodic':>13s}")
+    print(f"{'case':52s} {'nodes':>6s} {'steps/cycle':>11s} {'substeps':>8s} {'dt [s]':>9s} {'s/cycle':>8s} "
+          f"{'ns/update':>9s} {'(median)':>9s} {'cycles':>6s} {'s to periodic':>13s}")
     for name, case in cases():
+        if args.no_subcycle:
+            case = case.with_changes(solver=case.solver.replace(subcycle=False))
         # to the periodic state as a user runs it (tolerances of the case), after compilation
         periodic = prepare(case.with_changes(solver=case.solver.replace(min_cycles=1, max_cycles=1)))
         periodic.run(store_fields=False)
@@ -75,9 +79,10 @@ def main():
             walls.append((time.perf_counter() - t0) / r.cycles)
         n = sim.grid.n_nodes_total
         best, median = min(walls), sorted(walls)[len(walls) // 2]
-        per = 1e9 / (sim.nsteps * n)
-        print(f"{name:52s} {n:6d} {sim.nsteps:11d} {sim.dt:9.3g} {best:8.3f} {best * per:9.2f} {median * per:9.2f} "
-              f"{cycles:>6s} {t_periodic:13.2f}")
+        per = 1e9 / (sim.nsteps * getattr(sim, "nodes_per_step", n))
+        m = getattr(getattr(sim, "plan", None), "substeps", 1)
+        print(f"{name:52s} {n:6d} {sim.nsteps:11d} {m:8d} {sim.dt:9.3g} {best:8.3f} {best * per:9.2f} "
+              f"{median * per:9.2f} {cycles:>6s} {t_periodic:13.2f}")
 
 
 if __name__ == "__main__":

@@ -5,11 +5,12 @@ per stage, and the solver's cost per cycle before and after the grid change, mea
 
 Per subject (data/patients/brava_*: Wright et al. 2013, BraVa, SWC trees), the stages are the CLI commands
 the workflow runs, each timed as a whole process (what a user waits for): geometry, cases, simulate,
-analyse, report. The grid change (solver.fit_short_vessels: short and strongly tapered vessels get fewer
-cells or are merged into their junctions, docs/solver.md) is measured by building the same case with
-`fit_short_vessels: false` and running both to the periodic state: cells, time step, steps and cell
-updates per cycle, seconds, and the largest difference of the vessels' mean pressures and flows between
-the two. Printed, not asserted: machines here vary up to 3x from day to day; compare the columns of one run.
+analyse, report. The solver's cost is measured on the same case built three ways and run to the periodic
+state: "before" (`fit_short_vessels: false, subcycle: false`: every vessel its usual cells, one step),
+"grid fit" (short vessels given fewer cells or merged into their junctions, short_vessels.py; one step)
+and "after" (the defaults: the grid fit and substeps for the vessels whose own bound is below the step,
+solver/substeps.py): cells, time step, substeps, cell updates per cycle, seconds, and the largest
+difference of the vessels' mean pressures and flows from "before". Printed, not asserted: machines here vary up to 3x from day to day; compare the columns of one run.
 Issue 13's targets: at least 5 times fewer cell updates per cycle than the 2.2e9 of a hand conversion of
 BG0003, and the whole subject under 60 s on 2 cores.
 """
@@ -45,8 +46,9 @@ def summary(sim: Path) -> dict:
 
 
 def cost(s: dict, period_s: float) -> tuple[int, float]:
+    """(steps per cycle, cell updates per cycle: cells times their steps or substeps)."""
     steps = round(period_s / s["dt_s"])
-    return steps, float(steps) * s["n_cells"]
+    return steps, float(s.get("cell_updates_per_cycle") or steps * s["n_cells"])
 
 
 def subject(pid: str, work: Path) -> None:
@@ -66,14 +68,20 @@ def subject(pid: str, work: Path) -> None:
     times["simulate"] = run(["simulate", case, "--out", out / "sim" / "baseline"], logs / "simulate.log")
     times["analyse"] = run(["analyse", out / "sim" / "baseline", "--out", out / "analysis"], logs / "analyse.log")
     times["report"] = run(["report", out, "--out", out / "report.html", "--patient-dir", folder], logs / "report.log")
-    # the grid before the change: the same patient with fit_short_vessels off
-    p_off = dict(p, solver={**(p.get("solver") or {}), "fit_short_vessels": False})
-    (folder / "patient_grid_before.yaml").write_text(yaml.safe_dump(p_off, sort_keys=False))
-    run(["cases", folder / "patient_grid_before.yaml", "--network", out / "geometry" / "network.json", "--out",
-         out / "cases_before"], logs / "cases_before.log")
-    t_before = run(["simulate", out / "cases_before" / "baseline.json", "--out", out / "sim_before"],
-                   logs / "simulate_before.log")
-    after, before = summary(out / "sim" / "baseline"), summary(out / "sim_before")
+    # the solver before the changes, and with the grid fit alone: the same patient, other solver settings
+    variants = {"before": {"fit_short_vessels": False, "subcycle": False}, "grid fit": {"subcycle": False}}
+    sums, secs = {}, {}
+    for name, solver in variants.items():
+        tag = name.replace(" ", "_")
+        p_v = dict(p, solver={**(p.get("solver") or {}), **solver})
+        (folder / f"patient_{tag}.yaml").write_text(yaml.safe_dump(p_v, sort_keys=False))
+        run(["cases", folder / f"patient_{tag}.yaml", "--network", out / "geometry" / "network.json", "--out",
+             out / f"cases_{tag}"], logs / f"cases_{tag}.log")
+        secs[name] = run(["simulate", out / f"cases_{tag}" / "baseline.json", "--out", out / f"sim_{tag}"],
+                         logs / f"simulate_{tag}.log")
+        sums[name] = summary(out / f"sim_{tag}")
+    sums["after"], secs["after"] = summary(out / "sim" / "baseline"), times["simulate"]
+    after, before = sums["after"], sums["before"]
     period = json.loads(case.read_text())["boundaries"][0]["waveform"].get("period_s") or 1.1
     net = json.loads((out / "geometry" / "network.json").read_text())
     kinds = [n["kind"] for n in net["nodes"]]
@@ -84,12 +92,14 @@ def subject(pid: str, work: Path) -> None:
           + f"; total {sum(times.values()):.1f}")
     size = (out / "report.html").stat().st_size / 1e6
     print(f"  report.html {size:.2f} MB")
-    print(f"  {'grid':8s} {'cells':>6s} {'dt [s]':>9s} {'steps/cycle':>11s} {'updates/cycle':>13s} {'cycles':>6s} "
-          f"{'solver s':>8s} {'process s':>9s}")
-    for name, s, t in (("before", before, t_before), ("after", after, times["simulate"])):
+    print(f"  {'solver':8s} {'cells':>6s} {'dt [s]':>9s} {'steps/cycle':>11s} {'substeps':>8s} {'updates/cycle':>13s} "
+          f"{'cycles':>6s} {'solver s':>8s} {'process s':>9s}")
+    for name in ("before", "grid fit", "after"):
+        s = sums[name]
         steps, upd = cost(s, period)
-        print(f"  {name:8s} {s['n_cells']:6d} {s['dt_s']:9.3g} {steps:11d} {upd:13.3g} {s['cycles']:6d} "
-              f"{s['wall_time_s']:8.1f} {t:9.1f}")
+        print(f"  {name:8s} {s['n_cells']:6d} {s['dt_s']:9.3g} {steps:11d} {s.get('substeps', 1):8d} {upd:13.3g} "
+              f"{s['cycles']:6d} {s['wall_time_s']:8.1f} {secs[name]:9.1f}")
+    print(f"  substepped vessels: {', '.join(after.get('substepped_vessels', [])) or 'none'}")
     print(f"  cell updates per cycle: {cost(before, period)[1] / cost(after, period)[1]:.2f} times fewer after; "
           f"{2.2e9 / cost(after, period)[1]:.2f} times fewer than the hand conversion's 2.2e9")
     va, vb = after["vessels"], before["vessels"]

@@ -43,6 +43,15 @@ SOLVER_SPEC = (
           doc="fixed time step; must satisfy the CFL bound (2.22); default: from the bound times `cfl`"),
     Param(name="cfl", unit="-", default=0.9, check="unit_interval",
           doc="safety factor on the CFL bound dt <= dz / max|u +- c| (2.22)"),
+    Param(name="subcycle", unit="-", default=True, kind=bool,
+          doc="local time stepping: the vessels whose own CFL bound is below the network's step take "
+              "`substeps` equal substeps per step (solver/substeps.py), where that cuts the cell updates per "
+              "cycle by at least subcycle_min_gain; the others keep one step. Only with the automatic step "
+              "(no dt_s)"),
+    Param(name="subcycle_min_gain", unit="-", default=1.5, range=(1.0, 1000.0),
+          why="below 1.5 the saving does not pay for the coupling error a substep boundary adds (O(dt^2) at "
+              "the substepped vessels' junctions)",
+          doc="subcycle only where the cell updates per cycle fall by at least this factor"),
     Param(name="min_cycles", unit="-", default=2, kind=int, range=(1, 1000), why=CYCLES_WHY, doc="cycles always run"),
     Param(name="max_cycles", unit="-", default=40, kind=int, range=(1, 1000), why=CYCLES_WHY,
           doc="stop (not converged) after this many cycles"),
@@ -122,6 +131,8 @@ class SolverSettings:
     short_vessel_max_drop_mmHg: float = _DEFAULT["short_vessel_max_drop_mmHg"]
     dt_s: float | None = _DEFAULT["dt_s"]
     cfl: float = _DEFAULT["cfl"]
+    subcycle: bool = _DEFAULT["subcycle"]
+    subcycle_min_gain: float = _DEFAULT["subcycle_min_gain"]
     min_cycles: int = _DEFAULT["min_cycles"]
     max_cycles: int = _DEFAULT["max_cycles"]
     tol_p_mmHg: float = _DEFAULT["tol_p_mmHg"]

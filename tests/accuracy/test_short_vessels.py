@@ -30,7 +30,8 @@ def _case(tmp_path, *, dz, merge):
         "patient: short\nvessel_table: vessels.csv\n"
         "inlets: [{node: in, fourier: {period_s: 1.0, a: [4.0, 1.5, 0.6], b: [1.2, 0.3]}}]\n"
         "outlets_auto: {kind: windkessel3, mean_pressure_mmHg: 85, p_out_mmHg: 10}\n"
-        f"solver: {{dz_cm: {dz}, fit_short_vessels: {str(merge).lower()}}}\n")
+        # one step everywhere: the grid fit alone (substeps are tests/accuracy/test_substeps.py)
+        f"solver: {{dz_cm: {dz}, fit_short_vessels: {str(merge).lower()}, subcycle: false}}\n")
     return build_cases(tmp_path / "patient.yaml")[0]
 
 

@@ -97,12 +97,14 @@ def test_cfl_violation_during_the_run():
     from cow_pipeline.case import Case
     from cow_pipeline.errors import NumericalError
     from cow_pipeline.solver import prepare
+    from cow_pipeline.solver.substeps import single_step
 
     d = tube_case(solver={"dz_cm": 0.1, "cfl_check_every": 1})
     sim = prepare(Case.from_dict(d))
     d["solver"]["dt_s"] = sim.dt_bound  # fixed by the user: no automatic reduction
     sim.case = Case.from_dict(d)
-    sim._set_time_step(1.2 * sim.dt_bound)  # as if the waves were 20 % faster than the bound allowed
+    # as if the waves were 20 % faster than the bound allowed
+    sim._set_time_step(single_step(sim.period_s, 1.2 * sim.dt_bound, sim.grid.nn - 1))
     with pytest.raises(NumericalError) as e:
         sim.run()
     assert "CFL bound violated in vessel 'V'" in str(e.value)

@@ -333,6 +333,13 @@ class Grid:
         law = np.repeat(self.seg_law, self.nn).astype(np.int64)
         return wall_law.wave_speed_array(np.ascontiguousarray(A, dtype=float), self.A0, self.f, law, self.rho)
 
+    def segment_stable_dt(self, A: np.ndarray, Q: np.ndarray) -> np.ndarray:
+        """The CFL bound (2.22) of each segment for the state (A, Q): min over its nodes of dx / (|u| + c)."""
+        c = self.wave_speed_at(A)
+        lam = np.abs(Q / A) + c
+        node_dt = np.repeat(self.dx, self.nn) / lam
+        return np.minimum.reduceat(node_dt, self.off)
+
     def max_stable_dt(self, A: np.ndarray, Q: np.ndarray) -> float:
         """The CFL bound (2.22) for the state (A, Q)."""
         c = self.wave_speed_at(A)

@@ -4,7 +4,9 @@ Each step has two phases (as openBF): (1) the vessel interiors by the two-step L
 (2.19)-(2.21) from the state at t^n; (2) every vessel end, from the new interior values: the
 outgoing Riemann invariant is extrapolated linearly from the two nearest interior nodes, and the end's
 (A, q) solve the boundary model or, at a junction, mass conservation plus pressure continuity (with
-a stenosis loss on any end) by Newton with a residual test. No Python runs per time step.
+a stenosis loss on any end) by Newton with a residual test. Segments whose own CFL bound is below the
+step then take their remaining substeps, their junctions and boundaries solved at each (local time
+stepping, solver/substeps.py). No Python runs per time step.
 
 Status codes returned in `status[0]`: 0 ok, 1 bad area (negative, NaN), 2 CFL bound violated,
 3 junction Newton failed, 4 boundary Newton failed; status[1] = segment or junction or boundary,
@@ -44,11 +46,11 @@ def _flux_source(A, Q, invA0, bco, sqA0, tap1, tap2, sqrt_law, krc, krs):
     return F2, S2
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
-def lax_wendroff_interior(A, Q, An, Qn, lam, half_dt, sqrt_law, krc, krs, invA0, bco, sqA0, t1, t2,
-                          invA0h, bcoh, sqA0h, t1h, t2h, A0h, interior, half_valid, F2, S2, Ah, Qh):
-    """Richtmyer two-step Lax-Wendroff for every interior node of the network (thesis (2.19)-(2.21),
-    with the full-step source dt/2 (S_{m+1/2} + S_{m-1/2}) of Olufsen 2000).
+def _lax_wendroff(A, Q, An, Qn, lam, half_dt, sqrt_law, krc, krs, invA0, bco, sqA0, t1, t2,
+                          invA0h, bcoh, sqA0h, t1h, t2h, A0h, interior, half_valid, F2, S2, Ah, Qh, lo, hi):
+    """Richtmyer two-step Lax-Wendroff for the interior nodes of the nodes lo..hi-1 (the whole network, or
+    one substepped segment) (thesis (2.19)-(2.21), with the full-step source dt/2 (S_{m+1/2} + S_{m-1/2})
+    of Olufsen 2000).
 
     All segments are concatenated, so each pass is one vectorisable loop over every node: node
     fluxes, half-step values (index i is the point i + 1/2), half-step fluxes, update. Half points
@@ -57,26 +59,43 @@ def lax_wendroff_interior(A, Q, An, Qn, lam, half_dt, sqrt_law, krc, krs, invA0,
     sqrt_law (bool), krc, krs. Returns the lowest A/A0 over the half points and interior nodes
     (<= 0 or NaN means the solution broke down).
     """
-    NT = A.shape[0]
-    for i in range(NT):
+    for i in range(lo, hi):
         F2[i], S2[i] = _flux_source(A[i], Q[i], invA0[i], bco[i], sqA0[i], t1[i], t2[i], sqrt_law[i], krc[i],
                                     krs[i])
     worst = 1.0
-    for i in range(NT - 1):
+    for i in range(lo, hi - 1):
         ah = 0.5 * (A[i] + A[i + 1]) - 0.5 * lam[i] * (Q[i + 1] - Q[i])
         qh = 0.5 * (Q[i] + Q[i + 1]) - 0.5 * lam[i] * (F2[i + 1] - F2[i]) + 0.5 * half_dt * (S2[i] + S2[i + 1])
         ok = half_valid[i]
         Ah[i] = ah if ok else A0h[i]
         Qh[i] = qh if ok else 0.0
         worst = min(worst, ah * invA0h[i] if ok else 1.0)
-    for i in range(NT - 1):
+    for i in range(lo, hi - 1):
         F2[i], S2[i] = _flux_source(Ah[i], Qh[i], invA0h[i], bcoh[i], sqA0h[i], t1h[i], t2h[i], sqrt_law[i],
                                     krc[i], krs[i])
-    for i in range(1, NT - 1):
+    for i in range(lo + 1, hi - 1):
         an = A[i] - lam[i] * (Qh[i] - Qh[i - 1])
         An[i] = an
         Qn[i] = Q[i] - lam[i] * (F2[i] - F2[i - 1]) + half_dt * (S2[i] + S2[i - 1])
         worst = min(worst, an * invA0[i] if interior[i] else 1.0)
+    return worst
+
+
+lax_wendroff_interior = njit(cache=True, fastmath=True, error_model="numpy")(_lax_wendroff)
+# the same, inlined where it runs once per substepped segment (a call with these 28 arrays costs about
+# a microsecond, as much as a hundred cell updates); not cached itself: it is compiled into its caller
+_lax_wendroff_inline = njit(fastmath=True, error_model="numpy", inline="always")(_lax_wendroff)
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
+def lax_wendroff_segments(A, Q, An, Qn, lam, half_dt, sqrt_law, krc, krs, invA0, bco, sqA0, t1, t2, invA0h, bcoh,
+                          sqA0h, t1h, t2h, A0h, interior, half_valid, F2, S2, Ah, Qh, segs, off, nn):
+    """`lax_wendroff_interior` for each segment of `segs` (the substepped ones), in one call."""
+    worst = 1.0
+    for s in segs:
+        worst = min(worst, _lax_wendroff_inline(A, Q, An, Qn, lam, half_dt, sqrt_law, krc, krs, invA0, bco, sqA0,
+                                                t1, t2, invA0h, bcoh, sqA0h, t1h, t2h, A0h, interior, half_valid, F2,
+                                                S2, Ah, Qh, off[s], off[s] + nn[s]))
     return worst
 
 
@@ -180,23 +199,42 @@ def _end_state(Ak, W, invA0, f, law, rho, sg, p0, c0):
 def couple_junctions(An, Qn, A, Q, off, nn, dx, seg_law, seg_p0, krc, krs, invA0, f, a0r, fr, c0, sqA0, rho, dt,
                      total_pressure, jptr, jend,
                      loss_a, loss_b, loss_c, xprev, tol, maxit, status, fstatus, step, Wbuf, Abuf, Dbuf, Rbuf,
-                     Mbuf, Qbuf):
-    """Solve every junction: sum of inflows = 0 and equal node pressure through every end.
+                     Mbuf, Qbuf, Tbuf, sub):
+    """Solve every junction of the pass `sub` (a Substep): sum of inflows = 0 and equal node pressure
+    through every end.
 
     Unknowns: the end areas A_k. With u_k from the outgoing invariant, the residuals are
     r_0 = sum_k sg_k q_k (mass) and r_k = P_0 - P_k, k >= 1, with P_k = p_k - dp_loss_k the node
     pressure seen through end k (a Young-Tsai stenosis loss on any end, thesis (6.3)/(6.5)). The
     Jacobian is arrow-shaped, so each Newton step costs O(number of ends).
+
+    The one-step pass (sub.fast_pass false) solves the junctions without a substepped segment at t^{n+1}.
+    The substep pass solves the others at t^n + theta dt: a substepped end's invariant is traced over its
+    substep from its current state (in A); a one-step end's is interpolated in time between its value at
+    t^n and the one it has at t^{n+1} (solver/substeps.py), and its state is written only at theta = 1.
     """
     for jn in range(jptr.shape[0] - 1):
+        if sub.jfast[jn] != sub.fast_pass:
+            continue
         k0 = jptr[jn]
         ne = jptr[jn + 1] - k0
         for k in range(ne):
             e = jend[k0 + k]
             ib, i1, i2, sg = _end_node(off, nn, e)
             sgm = e // 2
-            Wbuf[k] = _outgoing_invariant(A, Q, ib, i1, i2, sg, invA0, f, a0r, fr, seg_law[sgm], rho, krc[sgm],
-                                          krs[sgm], dt, dx[sgm], c0, sqA0)
+            if sub.seg_fast[sgm]:
+                Wbuf[k] = _outgoing_invariant(A, Q, ib, i1, i2, sg, invA0, f, a0r, fr, seg_law[sgm], rho, krc[sgm],
+                                              krs[sgm], sub.dt_fast, dx[sgm], c0, sqA0)
+                Tbuf[k] = sub.dt_fast
+            else:
+                Wbuf[k] = _outgoing_invariant(A, Q, ib, i1, i2, sg, invA0, f, a0r, fr, seg_law[sgm], rho, krc[sgm],
+                                              krs[sgm], dt, dx[sgm], c0, sqA0)
+                Tbuf[k] = dt
+                if sub.theta < 1.0:
+                    W0, _, _ = _invariant_and_source(A[ib], Q[ib], invA0[ib], f[ib], a0r[ib], fr[ib], seg_law[sgm],
+                                                     rho, krc[sgm], krs[sgm], sg, c0[ib], sqA0[ib])
+                    Wbuf[k] = W0 + sub.theta * (Wbuf[k] - W0)
+                    Tbuf[k] = sub.theta * dt
             Abuf[k] = A[ib]
         converged = False
         r0 = 0.0
@@ -219,7 +257,7 @@ def couple_junctions(An, Qn, A, Q, off, nn, dx, seg_law, seg_p0, krc, krs, invA0
                 r0 += x
                 qscale += Ak * (abs(u) + c)  # the flux scale: q = A (W - Phi) cancels to ~eps A c
                 pscale = max(pscale, f[ib])
-                dp_loss, dloss = _stenosis_loss(e, x, loss_a, loss_b, loss_c, xprev, dt)
+                dp_loss, dloss = _stenosis_loss(e, x, loss_a, loss_b, loss_c, xprev, Tbuf[k])
                 Pk = p - dp_loss
                 dPk = dpdA - dloss * sg * dqdA
                 if total_pressure:
@@ -257,6 +295,8 @@ def couple_junctions(An, Qn, A, Q, off, nn, dx, seg_law, seg_p0, krc, krs, invA0
             return
         for k in range(ne):  # the converged iterate: its flows were kept by the last evaluation
             e = jend[k0 + k]
+            if sub.theta < 1.0 and not sub.seg_fast[e // 2]:
+                continue  # a one-step end inside the step: its state is the one at t^{n+1}
             ib, i1, i2, sg = _end_node(off, nn, e)
             An[ib] = Abuf[k]
             Qn[ib] = Qbuf[k]
@@ -267,10 +307,14 @@ def couple_junctions(An, Qn, A, Q, off, nn, dx, seg_law, seg_p0, krc, krs, invA0
 def boundary_update(An, Qn, A, Q, off, nn, dx, seg_law, seg_p0, krc, krs, invA0, f, a0r, fr, c0, sqA0, rho, dt,
                     bend, bcode,
                     bpar, bstate,
-                    bwave, loss_a, loss_b, loss_c, xprev, tol, maxit, status, fstatus, step, bqsum, bpsum):
-    """Every boundary end: prescribed flow, prescribed pressure, or an impedance outlet (Windkessel,
-    resistance, structured tree: physics/boundary.py) whose relaxation terms are advanced implicitly."""
+                    bwave, loss_a, loss_b, loss_c, xprev, tol, maxit, status, fstatus, step, bqsum, bpsum, sub):
+    """Every boundary end of the pass `sub`: prescribed flow, prescribed pressure, or an impedance outlet
+    (Windkessel, resistance, structured tree: physics/boundary.py) whose relaxation terms are advanced
+    implicitly. In the substep pass (the ends of substepped segments) dt is the substep, a prescribed
+    waveform is interpolated to t^n + theta dt_step and the cycle sums take a 1/m share of each substep."""
     for b in range(bend.shape[0]):
+        if sub.bfast[b] != sub.fast_pass:
+            continue
         e = bend[b]
         ib, i1, i2, sg = _end_node(off, nn, e)
         s = e // 2
@@ -278,8 +322,11 @@ def boundary_update(An, Qn, A, Q, off, nn, dx, seg_law, seg_p0, krc, krs, invA0,
         W = _outgoing_invariant(A, Q, ib, i1, i2, sg, invA0, f, a0r, fr, law, rho, krc[s], krs[s], dt, dx[s], c0,
                                 sqA0)
         code = bcode[b]
+        wave = bwave[b, step + 1]
+        if sub.theta < 1.0:
+            wave = bwave[b, step] + sub.theta * (wave - bwave[b, step])
         if code == CODE_PRESSURE:
-            pb = bwave[b, step + 1]
+            pb = wave
             Ab = wall_law.area_from_pressure(pb, 1.0 / invA0[ib], f[ib], law, seg_p0[s])
             if Ab <= 0.0:  # no area has this pressure under the tube law
                 status[0] = BOUNDARY_NEWTON
@@ -310,9 +357,9 @@ def boundary_update(An, Qn, A, Q, off, nn, dx, seg_law, seg_p0, krc, krs, invA0,
                 u, q, dqdA, p, dpdA, c = _end_state(Ab, W, invA0[ib], f[ib], law, rho, sg, seg_p0[s], c0[ib])
                 x = sg * q  # outflow through the boundary node
                 if code == CODE_FLOW:
-                    res = x + bwave[b, step + 1]
+                    res = x + wave
                     dres = sg * dqdA
-                    scale = abs(bwave[b, step + 1]) + Ab * (abs(u) + c)
+                    scale = abs(wave) + Ab * (abs(u) + c)
                 else:
                     dp_loss, dloss = _stenosis_loss(e, x, loss_a, loss_b, loss_c, xprev, dt)
                     res = p - dp_loss - alpha - (beta + R1) * x
@@ -344,18 +391,18 @@ def boundary_update(An, Qn, A, Q, off, nn, dx, seg_law, seg_p0, krc, krs, invA0,
                 bstate[b, 1 + m] = ((1.0 - k) * bstate[b, 1 + m] + k * Rm * (xp + x)) / (1.0 + k)
             bstate[b, 0] = x
         xprev[e] = x
-        bqsum[b] += x
-        bpsum[b] += p
+        bqsum[b] += x * sub.weight
+        bpsum[b] += p * sub.weight
 
 
 @njit(cache=True)
-def max_courant(A, Q, off, nn, dx, seg_law, invA0, f, rho, dt, out_seg):
-    """max over nodes of dt |u +- c| / dx, and the segment where it occurs."""
+def max_courant(A, Q, off, nn, dx, seg_law, invA0, f, rho, seg_dt, out_seg):
+    """max over nodes of dt |u +- c| / dx (dt each segment's own step), and the segment where it occurs."""
     worst = 0.0
     for s in range(off.shape[0]):
         law = seg_law[s]
         for i in range(off[s], off[s] + nn[s]):
-            lam = (abs(Q[i] / A[i]) + _c(A[i], invA0[i], f[i], law, rho)) * dt / dx[s]
+            lam = (abs(Q[i] / A[i]) + _c(A[i], invA0[i], f[i], law, rho)) * seg_dt[s] / dx[s]
             if lam > worst or not math.isfinite(lam):
                 worst = lam
                 out_seg[0] = s
@@ -386,11 +433,18 @@ StateArrays = namedtuple("StateArrays", "A Q An Qn xprev bstate")
 Recording = namedtuple("Recording", "probe_i probe_w probe_every_step store_t probe_A probe_Q field_A field_Q "
                                     "store_fields bqsum bpsum")
 Controls = namedtuple("Controls", "nsteps dt tol maxit cfl_every status fstatus")
+# Local time stepping (solver/substeps.py): m substeps for the segments seg_fast; the junctions and
+# boundaries they touch (jfast, bfast); fast_segs their indices; copy_nodes the nodes a substep reads
+# (their own, and the end nodes of the other segments at their junctions)
+SubstepArrays = namedtuple("SubstepArrays", "m seg_fast jfast bfast fast_segs copy_nodes")
+# One pass over the junctions or boundaries: the one-step pass, or substep k of m (theta = (k + 1) / m)
+Substep = namedtuple("Substep", "fast_pass theta dt_fast weight seg_fast jfast bfast")
 
 
 @njit(cache=True)
-def run_steps(grid, junctions, boundaries, state, rec, ctl):
-    """Advance `ctl.nsteps` steps of size `ctl.dt` from `state`. Stored samples are taken at the times
+def run_steps(grid, junctions, boundaries, state, rec, ctl, subs):
+    """Advance `ctl.nsteps` steps of size `ctl.dt` from `state`, the segments `subs.seg_fast` in
+    `subs.m` substeps each. Stored samples are taken at the times
     `rec.store_t` (from 0, within the cycle), interpolated linearly between the two steps around each, so
     the time step need not divide the storage interval; with `rec.probe_every_step` the probes are recorded
     at every step instead (before it), else with the stored samples. The outcome is in `ctl.status`."""
@@ -401,7 +455,7 @@ def run_steps(grid, junctions, boundaries, state, rec, ctl):
                       junctions.loss_c, state.xprev, boundaries.bend, boundaries.bcode, boundaries.bpar, state.bstate,
                       boundaries.bwave, rec.bqsum, rec.bpsum, rec.probe_i, rec.probe_w, rec.probe_every_step,
                       rec.store_t, rec.probe_A, rec.probe_Q, rec.field_A, rec.field_Q, rec.store_fields, ctl.tol,
-                      ctl.maxit, ctl.cfl_every, ctl.status, ctl.fstatus)
+                      ctl.maxit, ctl.cfl_every, ctl.status, ctl.fstatus, subs)
 
 
 @njit(cache=True)
@@ -410,7 +464,7 @@ def _run_steps(A, Q, An, Qn, nsteps, dt, rho, off, nn, dx, seg_law, seg_p0, krc,
                total_pressure, jptr, jend, loss_a, loss_b, loss_c, xprev,
                bend, bcode, bpar, bstate, bwave, bqsum, bpsum,
                probe_i, probe_w, probe_every_step, store_t, probe_A, probe_Q, field_A, field_Q, store_fields,
-               tol, maxit, cfl_every, status, fstatus):
+               tol, maxit, cfl_every, status, fstatus, subs):
     """`run_steps` with the arrays unpacked (the compiled loop)."""
     ne_max = 1
     for jn in range(jptr.shape[0] - 1):
@@ -421,6 +475,7 @@ def _run_steps(A, Q, An, Qn, nsteps, dt, rho, off, nn, dx, seg_law, seg_p0, krc,
     Rbuf = np.empty(ne_max)
     Mbuf = np.empty(ne_max)
     Qbuf = np.empty(ne_max)
+    Tbuf = np.empty(ne_max)
     seg_out = np.zeros(1, dtype=np.int64)
     NT = A.shape[0]
     F2 = np.empty(NT)
@@ -438,14 +493,29 @@ def _run_steps(A, Q, An, Qn, nsteps, dt, rho, off, nn, dx, seg_law, seg_p0, krc,
     c0 = np.sqrt(f / (2.0 * rho))
     a0r = dA0 * invA0  # A0'/A0 and f'/f, for the outgoing invariants' taper source
     fr = df / f
+    m = subs.m
+    dt_fast = dt / m
+    seg_dt = np.empty(off.shape[0])
     for s in range(off.shape[0]):
+        seg_dt[s] = dt_fast if subs.seg_fast[s] else dt
         for i in range(off[s], off[s] + nn[s]):
-            lam_n[i] = dt / dx[s]
+            lam_n[i] = seg_dt[s] / dx[s]
             sqrt_law[i] = seg_law[s] > 0
             krc_n[i] = krc[s]
             krs_n[i] = krs[s]
             interior[i] = i > off[s] and i < off[s] + nn[s] - 1
             half_valid[i] = i < off[s] + nn[s] - 1
+    # the substepped segments' own masks; in the network's pass their nodes are given the harmless
+    # half-point state and left out of the positivity test (that pass's values there are overwritten)
+    interior_f = interior.copy()
+    half_valid_f = half_valid.copy()
+    for s in subs.fast_segs:
+        for i in range(off[s], off[s] + nn[s]):
+            interior[i] = False
+            half_valid[i] = False
+    one_step = Substep(False, 1.0, dt, 1.0, subs.seg_fast, subs.jfast, subs.bfast)
+    Ak = A.copy()  # a substep's state: the substepped nodes at t^n + k dt / m, the others' ends at t^n
+    Qk = Q.copy()
     ks = 0  # the next stored sample
     for step in range(nsteps):
         if probe_every_step:
@@ -459,7 +529,7 @@ def _run_steps(A, Q, An, Qn, nsteps, dt, rho, off, nn, dx, seg_law, seg_p0, krc,
                           field_Q, store_fields)
             ks = 1
         if cfl_every > 0 and step % cfl_every == 0:
-            cmax = max_courant(A, Q, off, nn, dx, seg_law, invA0, f, rho, dt, seg_out)
+            cmax = max_courant(A, Q, off, nn, dx, seg_law, invA0, f, rho, seg_dt, seg_out)
             if not (cmax <= 1.0):
                 status[0] = CFL_VIOLATION
                 status[1] = seg_out[0]
@@ -467,22 +537,52 @@ def _run_steps(A, Q, An, Qn, nsteps, dt, rho, off, nn, dx, seg_law, seg_p0, krc,
                 fstatus[0] = cmax
                 return
         worst = lax_wendroff_interior(A, Q, An, Qn, lam_n, 0.5 * dt, sqrt_law, krc_n, krs_n, invA0, bco, sqA0, t1,
-                                      t2, invA0h, bcoh, sqA0h, t1h, t2h, A0h, interior, half_valid, F2, S2, Ah, Qh)
+                                      t2, invA0h, bcoh, sqA0h, t1h, t2h, A0h, interior, half_valid, F2, S2, Ah, Qh, 0,
+                                      NT)
         if not (worst > 0.0):
             _report_bad(An, Ah, invA0, invA0h, interior, half_valid, off, nn, step, status, fstatus)
             return
         couple_junctions(An, Qn, A, Q, off, nn, dx, seg_law, seg_p0, krc, krs, invA0, f, a0r, fr, c0, sqA0, rho, dt,
                          total_pressure, jptr, jend,
                          loss_a, loss_b, loss_c, xprev, tol, maxit, status, fstatus, step, Wbuf, Abuf, Dbuf,
-                         Rbuf, Mbuf, Qbuf)
+                         Rbuf, Mbuf, Qbuf, Tbuf, one_step)
         if status[0] != OK:
             return
         boundary_update(An, Qn, A, Q, off, nn, dx, seg_law, seg_p0, krc, krs, invA0, f, a0r, fr, c0, sqA0, rho, dt,
                         bend, bcode,
                         bpar, bstate,
-                        bwave, loss_a, loss_b, loss_c, xprev, tol, maxit, status, fstatus, step, bqsum, bpsum)
+                        bwave, loss_a, loss_b, loss_c, xprev, tol, maxit, status, fstatus, step, bqsum, bpsum,
+                        one_step)
         if status[0] != OK:
             return
+        if m > 1:
+            # the substepped segments: m substeps of their interiors, junctions and boundaries
+            for i in subs.copy_nodes:
+                Ak[i] = A[i]
+                Qk[i] = Q[i]
+            for k in range(m):
+                if k > 0:
+                    for s in subs.fast_segs:
+                        for i in range(off[s], off[s] + nn[s]):
+                            Ak[i] = An[i]
+                            Qk[i] = Qn[i]
+                worst = lax_wendroff_segments(Ak, Qk, An, Qn, lam_n, 0.5 * dt_fast, sqrt_law, krc_n, krs_n, invA0, bco,
+                                              sqA0, t1, t2, invA0h, bcoh, sqA0h, t1h, t2h, A0h, interior_f,
+                                              half_valid_f, F2, S2, Ah, Qh, subs.fast_segs, off, nn)
+                if not (worst > 0.0):
+                    _report_bad(An, Ah, invA0, invA0h, interior_f, half_valid_f, off, nn, step, status, fstatus)
+                    return
+                sub = Substep(True, (k + 1.0) / m, dt_fast, 1.0 / m, subs.seg_fast, subs.jfast, subs.bfast)
+                couple_junctions(An, Qn, Ak, Qk, off, nn, dx, seg_law, seg_p0, krc, krs, invA0, f, a0r, fr, c0, sqA0,
+                                 rho, dt, total_pressure, jptr, jend, loss_a, loss_b, loss_c, xprev, tol, maxit,
+                                 status, fstatus, step, Wbuf, Abuf, Dbuf, Rbuf, Mbuf, Qbuf, Tbuf, sub)
+                if status[0] != OK:
+                    return
+                boundary_update(An, Qn, Ak, Qk, off, nn, dx, seg_law, seg_p0, krc, krs, invA0, f, a0r, fr, c0, sqA0,
+                                rho, dt_fast, bend, bcode, bpar, bstate, bwave, loss_a, loss_b, loss_c, xprev, tol,
+                                maxit, status, fstatus, step, bqsum, bpsum, sub)
+                if status[0] != OK:
+                    return
         # stored samples that fall in (t^n, t^n+1]: the state interpolated between the two steps
         t_next = (step + 1) * dt
         while ks < store_t.shape[0] and store_t[ks] <= t_next + 1e-9 * dt:

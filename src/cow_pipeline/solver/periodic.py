@@ -15,6 +15,7 @@ from . import budget, kernels
 from .grid import Grid
 from .slow_modes import correct_after_cycle, slow_modes
 from .start import initial_state, mean_state, pressure_range
+from .substeps import StepPlan, Topology, plan_steps, single_step
 
 
 @dataclass
@@ -46,7 +47,10 @@ class SimulationResult:
     boundary_info: dict = field(default_factory=dict)  # node -> the model's description (kind, fit error, ...)
     history: list = field(default_factory=list)  # per cycle: (max dp mmHg, max rel dq)
     dt_reductions: int = 0  # times the automatic step was lowered after a CFL violation
-    cell_updates: int = 0
+    cell_updates: int = 0  # node updates over the run (a substepped segment's nodes once per substep)
+    substeps: int = 1  # substeps per step of the substepped vessels (solver/substeps.py)
+    cell_updates_per_cycle: int = 0  # cells times their steps or substeps in one cycle
+    substepped_vessels: list = field(default_factory=list)
 
     def probe_index(self, vessel: str, x_cm: float) -> int:
         for k, p in enumerate(self.probes):
@@ -79,7 +83,12 @@ class Simulation:
         self.slow_modes = (slow_modes(g, *mean_state(g, s.start_harmonics))
                            if s.start == "steady" and s.slow_mode_correction else None)
         cycle_states = g.cycle_states(pressure_range(g, n_harmonics=s.start_harmonics))
-        dt_bound = min(g.max_stable_dt(A, Q), *(g.max_stable_dt(a, q) for a, q in cycle_states))
+        # each segment's CFL bound over the start and the pressures expected in a cycle
+        self.topology = Topology(g.nn - 1, tuple(g.jend[g.jptr[j]:g.jptr[j + 1]] // 2 for j in range(len(g.jptr) - 1)),
+                                 g.bend // 2)
+        self.segment_bounds = np.minimum.reduce([g.segment_stable_dt(A, Q)]
+                                                + [g.segment_stable_dt(a, q) for a, q in cycle_states])
+        dt_bound = float(self.segment_bounds.min())
         self.dt_bound = dt_bound
         # the node that sets the step, named when the step is unstable or too small for the limits
         self.step_setter = budget.step_setter(g, [("the start state", A, Q),
@@ -95,17 +104,24 @@ class Simulation:
                     f"over the pressure range expected in a cycle ({self.step_setter.describe()}); accepted: "
                     f"dt_s <= {dt_bound:.4g} or leave dt_s out",
                     source=case.source, field="solver.dt_s")
-            dt_target = s.dt_s
+            plan = single_step(T, s.dt_s, self.topology)
         else:
-            dt_target = s.cfl * dt_bound
+            plan = self._plan(self.segment_bounds)
         self.dt_reductions = 0
-        self._set_time_step(dt_target)
+        self._set_time_step(plan)
 
-    def _set_time_step(self, dt_target: float) -> None:
+    def _plan(self, bounds) -> StepPlan:
+        s = self.case.solver
+        return plan_steps(bounds, self.topology, cfl=s.cfl, period_s=self.period_s, min_gain=s.subcycle_min_gain,
+                          enabled=s.subcycle)
+
+    def _set_time_step(self, plan: StepPlan) -> None:
         s, g, T = self.case.solver, self.grid, self.period_s
         # the period is a whole number of steps (dt lowered by less than one part in nsteps); stored samples
         # are interpolated between steps, so the storage interval costs no step (issue 7)
-        nsteps = max(1, int(math.ceil(T / dt_target - 1e-9)))
+        nsteps = plan.nsteps
+        self.plan = plan
+        self.substep_arrays = self._substep_arrays(plan)
         n_store = max(1, int(round(T / s.store_dt_s)))
         # probes at every step for wave intensity (solver.probe_sampling = step), else with the fields
         n_probe = nsteps if s.probe_sampling == "step" else n_store
@@ -115,7 +131,7 @@ class Simulation:
         self.nsteps, self.n_store, self.n_probe = nsteps, n_store, n_probe
         self.store_t = np.arange(self.n_store) * (T / self.n_store)
         self.probe_every_step = s.probe_sampling == "step"
-        self.dt = T / self.nsteps
+        self.dt = plan.dt_s
         # prescribed waveforms sampled at every step of the cycle (t^0 .. t^nsteps)
         t = np.arange(self.nsteps + 1) * self.dt
         nb = len(g.boundaries)
@@ -137,7 +153,35 @@ class Simulation:
                 if self.case.solver.dt_s is not None or self.dt_reductions >= 3:
                     raise e.error from None
                 self.dt_reductions += 1
-                self._set_time_step(self.dt * self.case.solver.cfl / e.courant)
+                if not self.plan.subcycled:
+                    self._set_time_step(single_step(self.period_s, self.dt * self.case.solver.cfl / e.courant,
+                                                    self.topology))
+                else:
+                    # the start's bounds were too optimistic: every one by the factor seen where it failed
+                    used = self.dt / self.plan.substeps if self.plan.fast[e.segment] else self.dt
+                    self.segment_bounds = self.segment_bounds * (used / e.courant / self.segment_bounds[e.segment])
+                    self._set_time_step(self._plan(self.segment_bounds))
+
+    def _substep_arrays(self, plan: StepPlan):
+        """The kernel's view of the plan: the substepped segments, the junctions and boundaries at their
+        ends, and the nodes a substep reads (their own and the end nodes of every vessel at those
+        junctions)."""
+        g = self.grid
+        fast = np.asarray(plan.fast, dtype=np.bool_)
+        ends_fast = fast[g.jend // 2]
+        jfast = np.array([bool(ends_fast[g.jptr[j]:g.jptr[j + 1]].any()) for j in range(len(g.jptr) - 1)],
+                         dtype=np.bool_)
+        bfast = fast[g.bend // 2] if len(g.bend) else np.zeros(0, dtype=np.bool_)
+        fast_segs = np.flatnonzero(fast).astype(np.int64)
+        nodes = [np.arange(g.off[sg], g.off[sg] + g.nn[sg]) for sg in fast_segs]
+        for j in np.flatnonzero(jfast):
+            for e in g.jend[g.jptr[j]:g.jptr[j + 1]]:
+                ib, i1, i2 = (g.off[e // 2] + np.array([0, 1, 2]) if e % 2 == 0
+                              else g.off[e // 2] + g.nn[e // 2] - 1 - np.array([0, 1, 2]))
+                nodes.append(np.array([ib, i1, i2]))
+        copy_nodes = np.unique(np.concatenate(nodes)).astype(np.int64) if nodes else np.zeros(0, dtype=np.int64)
+        return kernels.SubstepArrays(int(plan.substeps), fast, jfast, np.asarray(bfast, dtype=np.bool_), fast_segs,
+                                     copy_nodes)
 
     def _run(self, *, store_fields: bool, on_cycle=None) -> SimulationResult:
         case, g, s = self.case, self.grid, self.case.solver
@@ -192,10 +236,10 @@ class Simulation:
         for cycle in range(1, s.max_cycles + 1):
             bqsum[:] = 0.0
             bpsum[:] = 0.0
-            kernels.run_steps(grid_arrays, junctions, boundaries, state, rec, ctl)
+            kernels.run_steps(grid_arrays, junctions, boundaries, state, rec, ctl, self.substep_arrays)
             cycles = cycle
             if status[0] == kernels.CFL_VIOLATION:
-                raise _CflViolation(self._numerical_error(status, fstatus, cycle), float(fstatus[0]))
+                raise _CflViolation(self._numerical_error(status, fstatus, cycle), float(fstatus[0]), int(status[1]))
             if status[0] != kernels.OK:
                 raise self._numerical_error(status, fstatus, cycle)
             p = probe_pressure(probe_A)
@@ -233,8 +277,16 @@ class Simulation:
             boundary_mean_flow={b.node: float(bqsum[k] / self.nsteps) for k, b in enumerate(g.boundaries)},
             boundary_mean_pressure={b.node: float(bpsum[k] / self.nsteps) for k, b in enumerate(g.boundaries)},
             boundary_info={b.node: b.describe(g.boundary_ctx) for b in g.boundaries},
-            history=history, dt_reductions=self.dt_reductions, cell_updates=int(cycles * self.nsteps * g.n_nodes_total),
+            history=history, dt_reductions=self.dt_reductions, cell_updates=int(cycles * self.nsteps * self.nodes_per_step),
+            substeps=int(self.plan.substeps), cell_updates_per_cycle=int(self.plan.cell_updates),
+            substepped_vessels=sorted({vessels[g.segments[sg].vessel].name for sg in self.substep_arrays.fast_segs}),
         )
+
+    @property
+    def nodes_per_step(self) -> int:
+        """Node updates per step: a substepped segment's nodes once per substep."""
+        nn, fast = self.grid.nn, self.plan.fast
+        return int(nn[~fast].sum() + self.plan.substeps * nn[fast].sum())
 
     def _field_pressure(self, field_A):
         g = self.grid
@@ -268,9 +320,10 @@ class Simulation:
 
 
 class _CflViolation(Exception):
-    def __init__(self, error: NumericalError, courant: float):
+    def __init__(self, error: NumericalError, courant: float, segment: int):
         self.error = error
         self.courant = courant
+        self.segment = segment
 
 
 def prepare(case) -> Simulation:
