@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test venv lint clean browser
+.PHONY: demo test test-fast venv lint clean browser
 
 venv: $(STAMP)
 
@@ -35,6 +35,11 @@ demo: $(STAMP)
 
 test: $(STAMP) browser
 	$(BIN)/python -m pytest -q tests
+
+# the inner loop: unit tests that run no workflow, no VMTK extraction and no solver in a subprocess
+# (those are marked `slow`); under a minute on 2 cores. `make test` runs everything.
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -q -m "not slow" tests/unit
 
 lint: $(STAMP)
 	$(BIN)/snakemake --lint --snakefile Snakefile

@@ -14,10 +14,8 @@ boundary condition, no junction has one, every node is reached from an inlet, na
 
 from __future__ import annotations
 
-import json
 from collections import Counter
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 from .errors import InputError
@@ -182,8 +180,4 @@ class Case:
 
         return cls.from_dict(read_json(path), source=str(path))
 
-    def save(self, path) -> None:
-        from .io.atomic import atomic_write_text
-
-        atomic_write_text(Path(path), json.dumps(self.to_dict(), indent=1))
 

@@ -33,12 +33,11 @@ import warnings
 from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
-import yaml
 
 from . import anatomy, steady_network
 from .case import Case
 from .errors import InputError
+from .io.yamlfile import read_yaml
 from .network import STENOSIS_SPEC, Blood, Friction, Network, Stenosis, Vessel, Wall
 from .params import REQUIRED, Param, check_number, parse_block
 from .physics import structured_tree as st
@@ -231,13 +230,7 @@ def read_waveform_csv(path: Path, period_s=None) -> PeriodicWaveform:
 
 def load_patient(path) -> dict:
     path = Path(path)
-    try:
-        d = yaml.safe_load(path.read_text())
-    except FileNotFoundError:
-        raise InputError("file not found", source=str(path)) from None
-    except yaml.YAMLError as e:
-        raise InputError(f"not valid YAML ({e})", source=str(path)) from None
-    return parse_block("patient", PATIENT_SPEC, d, source=str(path))
+    return parse_block("patient", PATIENT_SPEC, read_yaml(path), source=str(path))
 
 
 def network_from_rows(rows, *, wall: Wall, friction: Friction, source) -> Network:

@@ -16,6 +16,7 @@ import warnings
 from pathlib import Path
 
 from .errors import CowError, InputError
+from .io.yamlfile import read_yaml
 
 EXIT_BAD_INPUT = 2
 
@@ -31,12 +32,7 @@ def load_case_any(path: Path, *, patient: Path | None = None, scenario: str | No
     if suffix == ".json":
         return Case.load(path)
     if suffix in (".yaml", ".yml"):
-        import yaml
-
-        try:
-            d = yaml.safe_load(path.read_text())
-        except yaml.YAMLError as e:
-            raise InputError(f"not valid YAML ({e})", source=str(path)) from None
+        d = read_yaml(path)
         if isinstance(d, dict) and "network" in d and "patient" not in d:
             from .io.openbf import load_openbf
 

@@ -154,11 +154,6 @@ def parse_block(block: str, spec: tuple[Param, ...], data: Any, *, source: str |
     return out
 
 
-def check_value(ok: bool, message: str, *, source: str | None, field: str) -> None:
-    if not ok:
-        raise InputError(message, source=source, field=field)
-
-
 def spec_table(spec: tuple[Param, ...]) -> str:
     """Markdown table of a declaration, for docs."""
     rows = ["| key | unit | default | accepted | meaning |", "|---|---|---|---|---|"]

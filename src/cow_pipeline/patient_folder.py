@@ -16,10 +16,9 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-import yaml
-
 from . import provenance
 from .errors import InputError
+from .io.yamlfile import read_yaml
 
 PATIENT_FILE = "patient.yaml"
 SEGMENTATION_SUFFIXES = (".nii", ".nii.gz", ".nrrd", ".nhdr", ".mha", ".mhd", ".stl", ".vtp", ".vtk", ".ply", ".obj",
@@ -67,8 +66,8 @@ def _geometry_folder(folder: Path) -> Path | None:
     """The sub-folder patient.yaml's `geometry:` names, if it names one inside the folder (else None; a
     patient.yaml that cannot be read is plan_patient's to report)."""
     try:
-        d = yaml.safe_load((folder / PATIENT_FILE).read_text())
-    except (OSError, UnicodeDecodeError, yaml.YAMLError):
+        d = read_yaml(folder / PATIENT_FILE)
+    except InputError:
         return None
     name = d.get("geometry") if isinstance(d, dict) else None
     if not isinstance(name, str) or not name.strip():
@@ -83,18 +82,7 @@ def segmentation_files(folder) -> list[Path]:
 
 
 def _read_yaml(path: Path) -> dict:
-    try:
-        text = path.read_text()
-    except (OSError, UnicodeDecodeError) as e:
-        raise InputError(f"cannot read ({e}); accepted: a readable UTF-8 YAML file", source=str(path)) from None
-    try:
-        d = yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        raise InputError(f"not valid YAML ({' '.join(str(e).split())})", source=str(path)) from None
-    if not isinstance(d, dict):
-        raise InputError(f"expected a mapping of keys (patient:, inlets:, ...), got {type(d).__name__}; see "
-                         "docs/formats.md", source=str(path))
-    return d
+    return read_yaml(path, mapping=True)
 
 
 def _named_file(folder: Path, name, src: str, field: str, *, folder_ok: bool = False) -> Path:

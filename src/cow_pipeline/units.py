@@ -18,11 +18,3 @@ PA_S_M3_DYN_S_CM5 = 1.0e-5
 M3_PA_CM5_DYN = 1.0e5
 # Wave intensity: 1 dyn/cm^2 * cm/s per s = 1 erg/(cm^2 s^2)...; W/m^2 per (dyn cm^-2 cm s^-1) = 1e-3
 DYN_CM2_CM_S_W_M2 = 1.0e-3
-
-
-def mmhg_to_dyn(p_mmhg: float) -> float:
-    return p_mmhg * MMHG_DYN_CM2
-
-
-def dyn_to_mmhg(p_dyn_cm2):
-    return p_dyn_cm2 / MMHG_DYN_CM2

@@ -229,6 +229,7 @@ def _names(stderr: str, m: Mutation) -> bool:
 
 
 # ---- the fuzz run -------------------------------------------------------------------------------------------
+@pytest.mark.slow  # 150 mutants through the CLI (20 s)
 def test_random_mutations_never_give_a_traceback(tmp_path):
     t0 = time.perf_counter()
     counts = {"mutants": 0, "accepted": 0, "refused": 0, "simulated": 0, "sim_refused": 0}

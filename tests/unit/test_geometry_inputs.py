@@ -169,6 +169,7 @@ def test_bad_vessel_table(tmp_path):
 
 
 # ------------------------------------------------------------------------------------------ used with a warning
+@pytest.mark.slow  # a VMTK centerline extraction (2-6 s)
 def test_surface_in_metres_is_scaled(tmp_path):
     s = read_surface(CAROTID)
     set_points(s, points_array(s) / 1000.0)
@@ -182,6 +183,7 @@ def test_surface_in_metres_is_scaled(tmp_path):
     assert a == pytest.approx(b, rel=1e-3)
 
 
+@pytest.mark.slow  # a VMTK centerline extraction (2-6 s)
 def test_surface_components_keep_largest(tmp_path):
     s = read_surface(CAROTID)
     ball = vtk.vtkSphereSource()
@@ -200,6 +202,7 @@ def test_surface_components_keep_largest(tmp_path):
     assert any("kept the largest" in w for w in net["warnings"])
 
 
+@pytest.mark.slow  # a VMTK centerline extraction (2-6 s)
 def test_labelmap_island_removed(tmp_path):
     lm = _tube_labelmap(extra=[(slice(2, 4), slice(2, 4), slice(140, 142))])
     with pytest.warns(UserWarning, match="small island"):
@@ -208,6 +211,7 @@ def test_labelmap_island_removed(tmp_path):
     assert res.vessels[0]["length_mm"] == pytest.approx(30.0, rel=0.03)
 
 
+@pytest.mark.slow  # a VMTK centerline extraction (2-6 s)
 def test_labelmap_separate_systems_each_get_an_inlet():
     a = _tube_labelmap(L=30.0)
     two = np.concatenate([a.labels, np.zeros_like(a.labels[:, :4]), a.labels], axis=1)
@@ -325,6 +329,7 @@ def test_vessel_table_passes_through(tmp_path):
     assert (out / "qc.png").read_bytes()[:4] == b"\x89PNG"
 
 
+@pytest.mark.slow  # a VMTK centerline extraction (2-6 s)
 def test_network_json_round_trip(tmp_path):
     from cow_pipeline.io.network_json import read_network
 
@@ -336,6 +341,7 @@ def test_network_json_round_trip(tmp_path):
     assert net2 == net
 
 
+@pytest.mark.slow  # a VMTK centerline extraction (2-6 s)
 def test_qc_failure_is_only_a_warning(tmp_path, monkeypatch):
     monkeypatch.setenv("COW_QC_PYTHON", shutil.which("false") or "/bin/false")
     out = tmp_path / "g"
@@ -347,6 +353,7 @@ def test_qc_failure_is_only_a_warning(tmp_path, monkeypatch):
     assert any("QC render" in w for w in net["warnings"])
 
 
+@pytest.mark.slow  # a VMTK centerline extraction (2-6 s)
 def test_patient_yaml_inlet_and_names(tmp_path):
     y = tmp_path / "patient.yaml"
     y.write_text("patient: p1\ngeometry: lumen.stl\ngeometry_options:\n  inlets: [[210.2, 102.9, 30.8]]\n"
@@ -370,6 +377,7 @@ def test_patient_yaml_implausible_radius_accepts_keep_or_median(tmp_path):
     assert "keep" in msg and "median" in msg
 
 
+@pytest.mark.slow  # a VMTK centerline extraction (2-6 s)
 def test_patient_yaml_names_must_exist(tmp_path):
     """Renaming a vessel the stage did not make is a mistake in patient.yaml (an old name, a typo)."""
     y = tmp_path / "patient.yaml"

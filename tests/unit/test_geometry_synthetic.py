@@ -19,6 +19,9 @@ import vmtk  # noqa: E402,F401  (a missing geometry dependency must fail, not sk
 from cow_pipeline.geometry import pipeline  # noqa: E402
 from cow_pipeline.io.labelmap import LabelMap  # noqa: E402
 
+# every test here runs the geometry stage (VMTK centerlines) on a synthetic segmentation: 3-19 s each
+pytestmark = pytest.mark.slow
+
 
 # ------------------------------------------------------------------------------------------ builders
 class Tube:

@@ -322,6 +322,7 @@ def test_network_json_and_csv(tmp_path):
     assert net["frame"]["superior"] and net["units"]["coordinates"].startswith("SWC file frame")
 
 
+@pytest.mark.slow  # the geometry CLI in a subprocess (6 s)
 def test_cli_and_patient_yaml(tmp_path):
     path = _cow_tree().write(tmp_path / "cow.swc")
     (tmp_path / "patient.yaml").write_text("id: synth\ngeometry: cow.swc\ngeometry_options:\n"

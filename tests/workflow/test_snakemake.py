@@ -166,8 +166,6 @@ def test_lint_clean(tmp_path):
 
 def test_killed_run_leaves_nothing_a_rerun_skips(local_run):
     """SIGKILL to snakemake and its jobs (power cut, OOM killer, scheduler kill) during kang's first case."""
-    import psutil
-
     wd, _ = local_run
     kang = wd / "results" / "kang"
     log = kang / "logs" / "simulate_1.log"
@@ -182,12 +180,11 @@ def test_killed_run_leaves_nothing_a_rerun_skips(local_run):
                 break
             time.sleep(0.02)
     finally:
-        victims = [proc, *(psutil.Process(proc.pid).children(recursive=True) if proc.poll() is None else [])]
-        for v in victims:
-            try:
-                os.kill(v.pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
+        # snakemake and every job it started share the session (and process group) start_new_session gave it
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
         proc.wait()
     text = log.read_text()
     assert "cycle 2" in text and "converged after" not in text, text  # killed inside the first case

@@ -11,6 +11,7 @@ import warnings
 from pathlib import Path
 
 from ..errors import InputError
+from ..io.yamlfile import read_yaml
 from ..params import Param, parse_block
 
 __all__ = ["run_geometry", "extract"]
@@ -49,15 +50,8 @@ def _quiet_vtk() -> None:
 def _read_patient(patient_yaml) -> dict:
     if patient_yaml is None:
         return {}
-    import yaml
-
     p = Path(patient_yaml)
-    try:
-        d = yaml.safe_load(p.read_text()) or {}
-    except FileNotFoundError:
-        raise InputError("file not found", source=str(p)) from None
-    except yaml.YAMLError as exc:
-        raise InputError(f"not valid YAML: {exc}", source=str(p)) from None
+    d = read_yaml(p) or {}
     if not isinstance(d, dict):
         raise InputError("expected a mapping at the top level", source=str(p))
     # patient.yaml: `geometry: <input file>` and `geometry_options: {...}` (GEOMETRY_OPTIONS_SPEC)

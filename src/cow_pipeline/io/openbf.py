@@ -38,6 +38,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..physics.wall import wave_speed0
+from .yamlfile import read_yaml
 from ..units import KG_M3_G_CM3, M3_ML, M3_PA_CM5_DYN, M_CM, PA_DYN_CM2, PA_S_G_CM_S, PA_S_M3_DYN_S_CM5
 
 log = logging.getLogger(__name__)
@@ -247,32 +248,7 @@ def load_openbf(path) -> "Case":  # noqa: F821
 
 # ---- reading ------------------------------------------------------------------------------------
 def _read_yaml(path: Path):
-    import yaml
-
-    class _UniqueKeyLoader(yaml.SafeLoader):
-        pass
-
-    def _mapping_no_dups(loader, node, deep=False):
-        seen = set()
-        for key_node, _ in node.value:
-            key = loader.construct_object(key_node, deep=deep)
-            if key in seen:
-                raise InputError(f"key '{key}' appears twice in one mapping (line {key_node.start_mark.line + 1})",
-                                 source=str(path), field=str(key))
-            seen.add(key)
-        return loader.construct_mapping(node, deep=deep)
-
-    _UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _mapping_no_dups)
-    try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise InputError("file not found", source=str(path)) from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise InputError(f"cannot read the file ({e})", source=str(path)) from None
-    try:
-        return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 (SafeLoader subclass)
-    except yaml.YAMLError as e:
-        raise InputError(f"not valid YAML ({e})", source=str(path)) from None
+    return read_yaml(path)
 
 
 def _read_inlet(path: Path, *, yaml_source: str):

@@ -71,12 +71,6 @@ class TreeGeometry:
     def radius(self, a: int, b: int) -> float:
         return self.r_root_cm * self.alpha**a * self.beta**b
 
-    def generations(self) -> tuple[int, int]:
-        """How many alpha and beta steps the longest paths take before a terminal vessel."""
-        na = int(math.floor(math.log(self.r_min_cm / self.r_root_cm) / math.log(self.alpha))) + 1
-        nb = int(math.floor(math.log(self.r_min_cm / self.r_root_cm) / math.log(self.beta))) + 1
-        return max(na, 0), max(nb, 0)
-
     def vessel_count(self) -> int:
         """Number of vessels in the (uncached) tree."""
 

@@ -292,15 +292,6 @@ class Grid:
                 probes.append(Probe(vessel=v.name, x_cm=float(x), index=i, weight=w))
         return probes
 
-    def midpoint_probe(self, vessel: str) -> int:
-        L = self.case.network.vessel(vessel).length_cm
-        return next(k for k, p in enumerate(self.probes) if p.vessel == vessel and abs(p.x_cm - 0.5 * L) < 1e-9)
-
-    def cycle_stable_dt(self, ranges) -> float:
-        """The CFL bound over the pressure range each vessel is expected to see in a cycle
-        (`start.pressure_range`): min over the states (p_low, q_max) and (p_high, q_max)."""
-        return min(self.max_stable_dt(A, Q) for A, Q in self.cycle_states(ranges))
-
     def cycle_states(self, ranges) -> list[tuple[np.ndarray, np.ndarray]]:
         """(A, Q) at every node in the states (p_low, q_max) and (p_high, q_max) of `ranges`."""
         states = []
@@ -339,10 +330,3 @@ class Grid:
         lam = np.abs(Q / A) + c
         node_dt = np.repeat(self.dx, self.nn) / lam
         return np.minimum.reduceat(node_dt, self.off)
-
-    def max_stable_dt(self, A: np.ndarray, Q: np.ndarray) -> float:
-        """The CFL bound (2.22) for the state (A, Q)."""
-        c = self.wave_speed_at(A)
-        lam = np.abs(Q / A) + c
-        dx = np.repeat(self.dx, self.nn)
-        return float(np.min(dx / lam))

@@ -459,45 +459,32 @@ def run_steps(grid, junctions, boundaries, state, rec, ctl, subs):
 
 
 @njit(cache=True)
-def _run_steps(A, Q, An, Qn, nsteps, dt, rho, off, nn, dx, seg_law, seg_p0, krc, krs,
-               invA0, f, dA0, df, bco, sqA0, t1, t2, invA0h, bcoh, sqA0h, t1h, t2h,
-               total_pressure, jptr, jend, loss_a, loss_b, loss_c, xprev,
-               bend, bcode, bpar, bstate, bwave, bqsum, bpsum,
-               probe_i, probe_w, probe_every_step, store_t, probe_A, probe_Q, field_A, field_Q, store_fields,
-               tol, maxit, cfl_every, status, fstatus, subs):
-    """`run_steps` with the arrays unpacked (the compiled loop)."""
+def _junction_buffers(jptr):
+    """Scratch for the junction Newton: one entry per end of the largest junction (W, A, D, R, M, q, dt)."""
     ne_max = 1
     for jn in range(jptr.shape[0] - 1):
         ne_max = max(ne_max, jptr[jn + 1] - jptr[jn])
-    Wbuf = np.empty(ne_max)
-    Abuf = np.empty(ne_max)
-    Dbuf = np.empty(ne_max)
-    Rbuf = np.empty(ne_max)
-    Mbuf = np.empty(ne_max)
-    Qbuf = np.empty(ne_max)
-    Tbuf = np.empty(ne_max)
-    seg_out = np.zeros(1, dtype=np.int64)
-    NT = A.shape[0]
-    F2 = np.empty(NT)
-    S2 = np.empty(NT)
-    Ah = np.empty(NT)
-    Qh = np.empty(NT)
-    # per-node copies of the per-segment data, so the interior passes are single loops
+    return (np.empty(ne_max), np.empty(ne_max), np.empty(ne_max), np.empty(ne_max), np.empty(ne_max),
+            np.empty(ne_max), np.empty(ne_max))
+
+
+@njit(cache=True)
+def _node_layout(off, nn, dx, seg_law, krc, krs, subs, dt):
+    """Per-node copies of the per-segment data, so that the interior passes are single loops: each
+    segment's step (dt, or dt / m if substepped), lam = step / dx, the law, the friction coefficients,
+    and the masks of interior nodes and of half points inside a segment. The network's pass leaves the
+    substepped segments out of its masks (their nodes get the harmless half-point state and no positivity
+    test; that pass's values there are overwritten); their own masks are the *_f pair."""
+    NT = off[-1] + nn[-1]
+    seg_dt = np.empty(off.shape[0])
     lam_n = np.empty(NT)
     sqrt_law = np.empty(NT, dtype=np.bool_)
     krc_n = np.empty(NT)
     krs_n = np.empty(NT)
     interior = np.zeros(NT, dtype=np.bool_)
     half_valid = np.zeros(NT, dtype=np.bool_)
-    A0h = 1.0 / invA0h
-    c0 = np.sqrt(f / (2.0 * rho))
-    a0r = dA0 * invA0  # A0'/A0 and f'/f, for the outgoing invariants' taper source
-    fr = df / f
-    m = subs.m
-    dt_fast = dt / m
-    seg_dt = np.empty(off.shape[0])
     for s in range(off.shape[0]):
-        seg_dt[s] = dt_fast if subs.seg_fast[s] else dt
+        seg_dt[s] = dt / subs.m if subs.seg_fast[s] else dt
         for i in range(off[s], off[s] + nn[s]):
             lam_n[i] = seg_dt[s] / dx[s]
             sqrt_law[i] = seg_law[s] > 0
@@ -505,14 +492,38 @@ def _run_steps(A, Q, An, Qn, nsteps, dt, rho, off, nn, dx, seg_law, seg_p0, krc,
             krs_n[i] = krs[s]
             interior[i] = i > off[s] and i < off[s] + nn[s] - 1
             half_valid[i] = i < off[s] + nn[s] - 1
-    # the substepped segments' own masks; in the network's pass their nodes are given the harmless
-    # half-point state and left out of the positivity test (that pass's values there are overwritten)
     interior_f = interior.copy()
     half_valid_f = half_valid.copy()
     for s in subs.fast_segs:
         for i in range(off[s], off[s] + nn[s]):
             interior[i] = False
             half_valid[i] = False
+    return seg_dt, lam_n, sqrt_law, krc_n, krs_n, interior, half_valid, interior_f, half_valid_f
+
+
+@njit(cache=True)
+def _run_steps(A, Q, An, Qn, nsteps, dt, rho, off, nn, dx, seg_law, seg_p0, krc, krs,
+               invA0, f, dA0, df, bco, sqA0, t1, t2, invA0h, bcoh, sqA0h, t1h, t2h,
+               total_pressure, jptr, jend, loss_a, loss_b, loss_c, xprev,
+               bend, bcode, bpar, bstate, bwave, bqsum, bpsum,
+               probe_i, probe_w, probe_every_step, store_t, probe_A, probe_Q, field_A, field_Q, store_fields,
+               tol, maxit, cfl_every, status, fstatus, subs):
+    """`run_steps` with the arrays unpacked (the compiled loop)."""
+    Wbuf, Abuf, Dbuf, Rbuf, Mbuf, Qbuf, Tbuf = _junction_buffers(jptr)
+    seg_out = np.zeros(1, dtype=np.int64)
+    NT = A.shape[0]
+    F2 = np.empty(NT)
+    S2 = np.empty(NT)
+    Ah = np.empty(NT)
+    Qh = np.empty(NT)
+    A0h = 1.0 / invA0h
+    c0 = np.sqrt(f / (2.0 * rho))
+    a0r = dA0 * invA0  # A0'/A0 and f'/f, for the outgoing invariants' taper source
+    fr = df / f
+    m = subs.m
+    dt_fast = dt / m
+    seg_dt, lam_n, sqrt_law, krc_n, krs_n, interior, half_valid, interior_f, half_valid_f = _node_layout(
+        off, nn, dx, seg_law, krc, krs, subs, dt)
     one_step = Substep(False, 1.0, dt, 1.0, subs.seg_fast, subs.jfast, subs.bfast)
     Ak = A.copy()  # a substep's state: the substepped nodes at t^n + k dt / m, the others' ends at t^n
     Qk = Q.copy()
@@ -576,11 +587,10 @@ def _run_steps(A, Q, An, Qn, nsteps, dt, rho, off, nn, dx, seg_law, seg_p0, krc,
                 couple_junctions(An, Qn, Ak, Qk, off, nn, dx, seg_law, seg_p0, krc, krs, invA0, f, a0r, fr, c0, sqA0,
                                  rho, dt, total_pressure, jptr, jend, loss_a, loss_b, loss_c, xprev, tol, maxit,
                                  status, fstatus, step, Wbuf, Abuf, Dbuf, Rbuf, Mbuf, Qbuf, Tbuf, sub)
-                if status[0] != OK:
-                    return
-                boundary_update(An, Qn, Ak, Qk, off, nn, dx, seg_law, seg_p0, krc, krs, invA0, f, a0r, fr, c0, sqA0,
-                                rho, dt_fast, bend, bcode, bpar, bstate, bwave, loss_a, loss_b, loss_c, xprev, tol,
-                                maxit, status, fstatus, step, bqsum, bpsum, sub)
+                if status[0] == OK:
+                    boundary_update(An, Qn, Ak, Qk, off, nn, dx, seg_law, seg_p0, krc, krs, invA0, f, a0r, fr, c0,
+                                    sqA0, rho, dt_fast, bend, bcode, bpar, bstate, bwave, loss_a, loss_b, loss_c, xprev,
+                                    tol, maxit, status, fstatus, step, bqsum, bpsum, sub)
                 if status[0] != OK:
                     return
         # stored samples that fall in (t^n, t^n+1]: the state interpolated between the two steps
