@@ -23,6 +23,7 @@ import time
 from pathlib import Path
 
 from . import provenance
+from .case_files import load_case_any
 from .errors import CowError, InputError, NumericalError
 from .io.atomic import atomic_write_text
 
@@ -96,8 +97,6 @@ def simulate_batch(case_paths, out_root: Path, *, manifest: Path | None = None, 
                    cycles: int | None = None) -> dict:
     """Run every case; return the manifest dict. Raises InputError before writing anything if a case is
     bad input, NumericalError after the others ran if some cases failed."""
-    from .cli import load_case_any
-
     t0 = time.perf_counter()
     out_root = Path(out_root)
     paths = [Path(p) for p in case_paths]

@@ -174,10 +174,3 @@ class Case:
             "metadata": self.metadata,
         }
 
-    @classmethod
-    def load(cls, path) -> "Case":
-        from .io.jsonfile import read_json
-
-        return cls.from_dict(read_json(path), source=str(path))
-
-

@@ -37,6 +37,8 @@ from pathlib import Path
 from . import anatomy, steady_network
 from .case import Case
 from .errors import InputError
+from .io.network_json import read_network
+from .io.vessel_table import read_vessel_table, rows_from_network
 from .io.yamlfile import read_yaml
 from .network import STENOSIS_SPEC, Blood, Friction, Network, Stenosis, Vessel, Wall
 from .params import REQUIRED, Param, check_number, parse_block
@@ -44,6 +46,7 @@ from .physics import structured_tree as st
 from .physics.boundary import TREE_SPEC, FlowInlet, ResistanceOutlet, StructuredTreeOutlet, Windkessel3
 from .physics.boundary import C_RANGE, C_WHY, P_OUT_MMHG, P_OUT_WHY, R_RANGE, R_WHY
 from .physics.inflow import FLOW_ML_S, PERIOD_S, TIME_S, PeriodicWaveform
+from .physics.wall import characteristic_impedance
 from .settings import SolverSettings
 from .short_vessels import describe as describe_merged
 from .short_vessels import fit_short_vessels
@@ -244,9 +247,6 @@ def network_from_rows(rows, *, wall: Wall, friction: Friction, source) -> Networ
 
 def read_network_json(path) -> list[dict]:
     """Vessel rows (CGS) from the geometry stage's network.json (docs/contracts.md, checked)."""
-    from .io.network_json import read_network
-    from .io.vessel_table import rows_from_network
-
     return rows_from_network(read_network(path))
 
 
@@ -261,8 +261,6 @@ def build_cases(patient_yaml, *, vessel_rows=None) -> list[Case]:
     friction = Friction.from_dict(p["friction"] or {}, source=src)
     if vessel_rows is None:
         if p["vessel_table"]:
-            from .io.vessel_table import read_vessel_table
-
             vessel_rows = read_vessel_table(_resolve(base, p["vessel_table"], src, "vessel_table"))
         elif p["network_json"]:
             vessel_rows = read_network_json(_resolve(base, p["network_json"], src, "network_json"))
@@ -641,10 +639,6 @@ def _auto_outlets(network, given, raw, *, blood, src):
     p_mean - p_out = R_total q_total). windkessel3: R1 = rho c0 / A0 of its vessel end (matched to the vessel, no
     reflection of the incident wave by R1: Alastruey et al. 2007), R2 = R_k - R1, C = tau / R_k.
     structured_tree: a tree rooted at r_k with Z(0) = R_k (`_auto_tree`)."""
-    import math
-
-    from .physics.wall import wave_speed0
-
     d = parse_block("outlets_auto", OUTLETS_AUTO_SPEC, raw, source=src)
     taken = {b.node for b in given}
     inc = network.incidence()
@@ -716,7 +710,7 @@ def _auto_outlets(network, given, raw, *, blood, src):
             continue
         if d["tree"] is not None:
             raise InputError("'tree' belongs to kind: structured_tree", source=src, field="outlets_auto.tree")
-        R1 = min(blood.density_g_cm3 * float(wave_speed0(v.wall.f_dyn_cm2(r), blood.density_g_cm3)) / A0, 0.5 * R)
+        R1 = min(characteristic_impedance(A0, v.wall.f_dyn_cm2(r), blood.density_g_cm3), 0.5 * R)
         C = d["time_constant_s"] / R if d["total_compliance_cm5_dyn"] is None else share * d["total_compliance_cm5_dyn"]
         out.append(Windkessel3(node=n, R1_dyn_s_cm5=R1, R2_dyn_s_cm5=R - R1, C_cm5_dyn=C,
                                p_out_dyn_cm2=d["p_out_mmHg"] * MMHG_DYN_CM2))

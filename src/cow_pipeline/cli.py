@@ -15,56 +15,10 @@ import threading
 import warnings
 from pathlib import Path
 
+from .case_files import load_case_any
 from .errors import CowError, InputError
-from .io.yamlfile import read_yaml
 
 EXIT_BAD_INPUT = 2
-
-
-def load_case_any(path: Path, *, patient: Path | None = None, scenario: str | None = None):
-    """A case from a case JSON, an openBF YAML, a patient.yaml, or a vessel table + patient.yaml."""
-    from .case import Case
-
-    path = Path(path)
-    if not path.exists():
-        raise InputError("file not found", source=str(path))
-    suffix = path.suffix.lower()
-    if suffix == ".json":
-        return Case.load(path)
-    if suffix in (".yaml", ".yml"):
-        d = read_yaml(path)
-        if isinstance(d, dict) and "network" in d and "patient" not in d:
-            from .io.openbf import load_openbf
-
-            return load_openbf(path)
-        return _pick_scenario(path, None, scenario)
-    if suffix in (".csv", ".tsv"):
-        patient = patient or path.parent / "patient.yaml"
-        if not patient.exists():
-            raise InputError("a vessel table needs a patient.yaml (boundary conditions): give --patient",
-                             source=str(path))
-        from .io.vessel_table import read_vessel_table
-
-        return _pick_scenario(patient, read_vessel_table(path), scenario)
-    raise InputError(f"unknown case format '{suffix}'; accepted: case .json, openBF .yaml, patient.yaml, "
-                     "vessel table .csv with patient.yaml", source=str(path))
-
-
-def _pick_scenario(patient_yaml: Path, rows, scenario):
-    from .cases import build_cases
-
-    cases = build_cases(patient_yaml, vessel_rows=rows)
-    if scenario is None:
-        if len(cases) > 1:
-            names = ", ".join(c.metadata["scenario"] for c in cases)
-            raise InputError(f"the patient has {len(cases)} scenarios; choose one with --scenario ({names})",
-                             source=str(patient_yaml), field="scenarios")
-        return cases[0]
-    for c in cases:
-        if c.metadata.get("scenario") == scenario:
-            return c
-    names = ", ".join(c.metadata["scenario"] for c in cases)
-    raise InputError(f"no scenario '{scenario}'; accepted: {names}", source=str(patient_yaml), field="scenarios")
 
 
 def cmd_simulate(args) -> int:

@@ -19,12 +19,8 @@ from .params import Param, parse_block
 from .physics import wall as wall_law
 from .units import MMHG_DYN_CM2
 
-# Shared reasons for ranges (each declaration below states its own bounds)
-EH_WHY = ("E h / r0 of arteries is 1e5-1e7 dyn/cm^2, Olufsen 2000's fit has k1 2e7 and k3 8.65e5; 1e9 is a "
-          "hundred times the stiffest")
-RADIUS_CM = (1.0e-3, 5.0)
-RADIUS_WHY = ("from 10 um, an arteriole, where angiography resolves 0.1 mm, to 5 cm, the widest aortic aneurysms "
-              "being 10 cm across")
+# Shared ranges and their reasons (physics/wall.py: the tree's outlets use them too)
+EH_WHY, RADIUS_CM, RADIUS_WHY = wall_law.EH_WHY, wall_law.RADIUS_CM, wall_law.RADIUS_WHY
 
 # --------------------------------------------------------------------------------------------
 # Blood
@@ -40,10 +36,13 @@ BLOOD_SPEC = (
 )
 
 
+_BLOOD = {p.name: p.default for p in BLOOD_SPEC}  # the dataclasses take their defaults from the SPECs
+
+
 @dataclass(frozen=True, kw_only=True)
 class Blood:
-    density_g_cm3: float = 1.06
-    viscosity_g_cm_s: float = 0.0488
+    density_g_cm3: float = _BLOOD["density_g_cm3"]
+    viscosity_g_cm_s: float = _BLOOD["viscosity_g_cm_s"]
 
     @property
     def nu_cm2_s(self) -> float:
@@ -63,11 +62,13 @@ WALL_SPEC = (
     Param(name="stiffness", unit="-", default="olufsen_fit", kind=str, choices=wall_law.STIFFNESS_MODELS,
           doc="how E h / r0 is found: 'olufsen_fit' k1 exp(k2 r0) + k3; 'constant_Eh' from E_dyn_cm2 and "
               "h_cm; 'openbf_thickness' E_dyn_cm2 with h = r0 (0.2802 exp(-505.3 r0[m]) + 0.1324 exp(-11.14 r0[m]))"),
-    Param(name="k1_dyn_cm2", unit="dyn/cm^2", default=2.0e7, range=(0.0, 1.0e9), why=EH_WHY, doc="Olufsen fit k1"),
-    Param(name="k2_per_cm", unit="1/cm", default=-22.53, range=(-1000.0, 0.0),
+    Param(name="k1_dyn_cm2", unit="dyn/cm^2", default=wall_law.OLUFSEN_K1_DYN_CM2, range=(0.0, 1.0e9), why=EH_WHY,
+          doc="Olufsen fit k1"),
+    Param(name="k2_per_cm", unit="1/cm", default=wall_law.OLUFSEN_K2_PER_CM, range=(-1000.0, 0.0),
           why="E h / r0 falls with the radius, Olufsen 2000: -22.53; at -1000 the k1 term is gone within 50 um",
           doc="Olufsen fit k2"),
-    Param(name="k3_dyn_cm2", unit="dyn/cm^2", default=8.65e5, range=(0.0, 1.0e9), why=EH_WHY, doc="Olufsen fit k3"),
+    Param(name="k3_dyn_cm2", unit="dyn/cm^2", default=wall_law.OLUFSEN_K3_DYN_CM2, range=(0.0, 1.0e9), why=EH_WHY,
+          doc="Olufsen fit k3"),
     Param(name="E_dyn_cm2", unit="dyn/cm^2", default=None, range=(1.0e4, 1.0e9),
           why="arterial walls are 0.1-10 MPa = 1e6-1e8 dyn/cm^2, the openBF networks' 0.2-1.6 MPa; from 1 kPa, a "
               "collapsible tube, to 100 MPa, beyond calcified tissue",
@@ -78,15 +79,18 @@ WALL_SPEC = (
 )
 
 
+_WALL = {p.name: p.default for p in WALL_SPEC}
+
+
 @dataclass(frozen=True, kw_only=True)
 class Wall:
-    law: str = "olufsen"
-    stiffness: str = "olufsen_fit"
-    k1_dyn_cm2: float = 2.0e7
-    k2_per_cm: float = -22.53
-    k3_dyn_cm2: float = 8.65e5
-    E_dyn_cm2: float | None = None
-    h_cm: float | None = None
+    law: str = _WALL["law"]
+    stiffness: str = _WALL["stiffness"]
+    k1_dyn_cm2: float = _WALL["k1_dyn_cm2"]
+    k2_per_cm: float = _WALL["k2_per_cm"]
+    k3_dyn_cm2: float = _WALL["k3_dyn_cm2"]
+    E_dyn_cm2: float | None = _WALL["E_dyn_cm2"]
+    h_cm: float | None = _WALL["h_cm"]
 
     @classmethod
     def from_dict(cls, d: Mapping, *, source=None, block="wall") -> "Wall":
@@ -123,11 +127,14 @@ FRICTION_SPEC = (
 )
 
 
+_FRICTION = {p.name: p.default for p in FRICTION_SPEC}
+
+
 @dataclass(frozen=True, kw_only=True)
 class Friction:
-    profile: str = "boundary_layer"
-    gamma: float = 9.0
-    delta_cm: float | None = None
+    profile: str = _FRICTION["profile"]
+    gamma: float = _FRICTION["gamma"]
+    delta_cm: float | None = _FRICTION["delta_cm"]
 
     @classmethod
     def from_dict(cls, d: Mapping, *, source=None, block="friction") -> "Friction":
@@ -156,14 +163,17 @@ STENOSIS_SPEC = (
 )
 
 
+_STENOSIS = {p.name: p.default for p in STENOSIS_SPEC}
+
+
 @dataclass(frozen=True, kw_only=True)
 class Stenosis:
     area_reduction: float
-    at: str = "inlet"
-    position_fraction: float = 0.5
-    length_fraction: float = 0.25
-    Kt: float = 1.52
-    Ku: float = 1.2
+    at: str = _STENOSIS["at"]
+    position_fraction: float = _STENOSIS["position_fraction"]
+    length_fraction: float = _STENOSIS["length_fraction"]
+    Kt: float = _STENOSIS["Kt"]
+    Ku: float = _STENOSIS["Ku"]
 
     @classmethod
     def from_dict(cls, d: Mapping, *, source=None, block="stenosis") -> "Stenosis":

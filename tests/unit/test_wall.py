@@ -77,3 +77,38 @@ def test_stiffness_derivative(stiffness, extra):
     fd = (w.f_dyn_cm2(r + h) - w.f_dyn_cm2(r - h)) / (2 * h)
     # central differences carry a rounding error of about eps |f| / h
     np.testing.assert_allclose(w.df_dr0(r), fd, rtol=1e-6, atol=1e-15 * np.max(w.f_dyn_cm2(r)) / h * 10)
+
+
+@pytest.mark.parametrize("law", [-1, 1])
+def test_compliance_is_dA_dp_of_the_tube_law(law):
+    """C' = A / (rho c^2) equals the derivative of the tube law's inverse A(p), taken by central differences,
+    at a strained state; at A0 it is 2 A0 / f = 3 A0 r0 / (2 E h) (thesis (3.24)'s C)."""
+    A0, f, rho, p0 = 0.12, 1.6e6, 1.06, 0.0
+    p = 9.0e4
+    h = 1.0
+    A = wall.area_from_pressure(p, A0, f, law, p0)
+    dA_dp = (wall.area_from_pressure(p + h, A0, f, law, p0) - wall.area_from_pressure(p - h, A0, f, law, p0)) / (2 * h)
+    c = wall.wave_speed(A, A0, f, law, rho)
+    assert wall.compliance_per_length(A, c, rho) == pytest.approx(dA_dp, rel=1e-7)
+    c0 = float(wall.wave_speed0(f, rho))
+    eh = 0.75 * f * math.sqrt(A0 / math.pi)  # f = (4/3) E h / r0
+    assert wall.compliance_per_length(A0, c0, rho) == pytest.approx(3 * A0 * math.sqrt(A0 / math.pi) / (2 * eh),
+                                                                  rel=1e-12)
+
+
+def test_characteristic_impedance_is_rho_c0_over_A0():
+    # f = 1e6 dyn/cm^2, rho = 1.06: c0 = sqrt(1e6 / 2.12) = 686.80 cm/s; A0 = 0.1 cm^2: Z0 = 7280.1 dyn s/cm^5
+    assert wall.characteristic_impedance(0.1, 1.0e6, 1.06) == pytest.approx(1.06 * math.sqrt(1.0e6 / 2.12) / 0.1,
+                                                                            rel=1e-14)
+    assert wall.characteristic_impedance(0.1, 1.0e6, 1.06) == pytest.approx(7280.1, rel=1e-5)
+
+
+def test_olufsen_fit_is_one_function_for_the_network_wall_and_the_tree():
+    from cow_pipeline.physics.structured_tree import TreeGeometry
+
+    r = 0.15
+    k = (wall.OLUFSEN_K1_DYN_CM2, wall.OLUFSEN_K2_PER_CM, wall.OLUFSEN_K3_DYN_CM2)
+    eh = 2.0e7 * math.exp(-22.53 * r) + 8.65e5  # Olufsen et al. 2000
+    assert float(wall.olufsen_eh_over_r0(r, *k)) == pytest.approx(eh, rel=1e-14)
+    assert TreeGeometry(r_root_cm=r).eh_over_r(r) == pytest.approx(eh, rel=1e-14)
+    assert float(Wall().f_dyn_cm2(r)) == pytest.approx(4.0 / 3.0 * eh, rel=1e-14)

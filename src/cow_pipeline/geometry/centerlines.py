@@ -11,23 +11,10 @@ from its source to its target.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from ..errors import InputError
-
-
-@dataclass
-class Path:
-    xyz: np.ndarray
-    r: np.ndarray
-    source: int = -1  # seed index it starts from
-    target: int = -1
-
-    @property
-    def length(self) -> float:
-        return float(np.linalg.norm(np.diff(self.xyz, axis=0), axis=1).sum()) if len(self.xyz) > 1 else 0.0
+from ..io.centerlines import CenterlinePath as Path  # the path of a centerline, as every reader gives it
 
 
 def resample(xyz: np.ndarray, r: np.ndarray, ds: float):

@@ -19,22 +19,37 @@ from __future__ import annotations
 import csv
 import io
 import json
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import InputError
+from .network_json import network_dict
+from .surface import header_space
 
 RADIUS_ARRAYS = ("MaximumInscribedSphereRadius", "Radius")
 
 
-def read_centerline_polydata(path, poly=None):
-    """Polylines with radius -> list of geometry.centerlines.Path (LPS mm)."""
-    import vtk
-    from vtk.util.numpy_support import vtk_to_numpy
+@dataclass
+class CenterlinePath:
+    """A centerline: an ordered polyline xyz (n, 3) in LPS mm with the radius r (n,) in mm (VMTK's maximum
+    inscribed sphere), from the seed `source` to the seed `target` (-1: not from a seed)."""
 
-    from ..geometry.centerlines import Path as CPath
-    from .surface import header_space
+    xyz: np.ndarray
+    r: np.ndarray
+    source: int = -1  # seed index it starts from
+    target: int = -1
+
+    @property
+    def length(self) -> float:
+        return float(np.linalg.norm(np.diff(self.xyz, axis=0), axis=1).sum()) if len(self.xyz) > 1 else 0.0
+
+
+def read_centerline_polydata(path, poly=None):
+    """Polylines with radius -> list of CenterlinePath (LPS mm)."""
+    import vtk  # deferred: VTK takes a second to import, and only centerline files need it here
+    from vtk.util.numpy_support import vtk_to_numpy
 
     path = Path(path)
     if poly is None:
@@ -87,7 +102,7 @@ def read_centerline_polydata(path, poly=None):
         if not np.all(np.isfinite(r)) or np.any(r <= 0):
             raise InputError(f"centerline {k} has non-positive or missing radius values", source=str(path),
                              field=name)
-        paths.append(CPath(xyz=pts[ids].copy(), r=r.copy()))
+        paths.append(CenterlinePath(xyz=pts[ids].copy(), r=r.copy()))
     return paths
 
 
@@ -101,9 +116,7 @@ def _markup_files(path: Path):
 
 
 def read_markups_curves(path):
-    """Slicer curve markups -> list of Path (LPS mm)."""
-    from ..geometry.centerlines import Path as CPath
-
+    """Slicer curve markups -> list of CenterlinePath (LPS mm)."""
     path = Path(path)
     paths = []
     for f in _markup_files(path):
@@ -136,14 +149,12 @@ def read_markups_curves(path):
                                  field=f"markups[{m_i}].measurements")
             if str(m.get("coordinateSystem", "LPS")).upper() == "RAS":
                 pos[:, :2] *= -1
-            paths.append(CPath(xyz=pos, r=rad))
+            paths.append(CenterlinePath(xyz=pos, r=rad))
     return paths
 
 
 def read_properties_table(path) -> dict:
     """Slicer centerline properties table -> network dict (constant radius per branch)."""
-    from .network_json import network_dict
-
     path = Path(path)
     text = path.read_text()
     if not text.strip():

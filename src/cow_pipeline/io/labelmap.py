@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from .atomic import atomic_path
 
 TOPCOW_LABELS = {
     1: "BA", 2: "R-PCA", 3: "L-PCA", 4: "R-ICA", 5: "R-MCA", 6: "L-ICA", 7: "L-MCA",
@@ -160,7 +161,6 @@ def write_labelmap(lm: LabelMap, path) -> None:
     """Write (used by tests and to bundle synthetic cases); atomic."""
     import SimpleITK as sitk
 
-    from .atomic import atomic_path
 
     img = sitk.GetImageFromArray(lm.labels.astype(np.uint16))
     img.SetSpacing(tuple(float(s) for s in lm.spacing))

@@ -23,7 +23,11 @@ import math
 from pathlib import Path
 
 from ..errors import InputError
+from ..params import check_number
 from .atomic import atomic_write_text
+from .jsonfile import read_json
+from .vessel_table import MM_COLUMNS
+from .vessel_table import read_vessel_table as read_rows
 
 VESSEL_FIELDS = ("name", "label", "from", "to", "length_mm", "r_proximal_mm", "r_distal_mm", "taper_k_per_cm",
                  "source")
@@ -154,7 +158,6 @@ def _check_vessel(v, i, source, node_ids):
 
 
 def read_network(path) -> dict:
-    from .jsonfile import read_json
 
     d = read_json(path)
     validate_network(d, source=path)
@@ -165,8 +168,6 @@ def read_network(path) -> dict:
 def check_ranges(d: dict, *, source) -> None:
     """Every vessel's length and radii within the physical ranges VESSEL_SPEC declares (in mm here), checked
     where a network file is read (the geometry stage writes only validated networks, `validate_network`)."""
-    from ..params import check_number
-    from .vessel_table import MM_COLUMNS
 
     for i, v in enumerate(d["vessels"]):
         for key, p in MM_COLUMNS.items():
@@ -179,7 +180,6 @@ def read_vessel_table(path) -> dict:
     """A vessel table (CSV/TSV, columns as vessels.csv; r_distal_mm, label, taper_k_per_cm optional)
     -> network dict. Node kinds from the topology (a node only leaving = inlet, only entering = outlet).
     Parsing and checks are `io.vessel_table.read_vessel_table`'s (one reader for every vessel table)."""
-    from .vessel_table import read_vessel_table as read_rows
 
     path = Path(path)
     vessels = []

@@ -36,8 +36,11 @@ from typing import Any
 
 import numpy as np
 
+from ..case import CASE_FORMAT, Case
 from ..errors import InputError
-from ..physics.wall import wave_speed0
+from ..network import Wall
+from ..physics.wall import characteristic_impedance
+from ..settings import SolverSettings
 from .yamlfile import read_yaml
 from ..units import KG_M3_G_CM3, M3_ML, M3_PA_CM5_DYN, M_CM, PA_DYN_CM2, PA_S_G_CM_S, PA_S_M3_DYN_S_CM5
 
@@ -108,9 +111,8 @@ LEGACY_KEYS = {
 }
 
 
-def load_openbf(path) -> "Case":  # noqa: F821
+def load_openbf(path) -> Case:
     """Read an openBF YAML model and its inlet file; return a validated CGS `Case`."""
-    from ..case import CASE_FORMAT, Case
 
     path = Path(path)
     src = str(path)
@@ -210,9 +212,7 @@ def load_openbf(path) -> "Case":  # noqa: F821
                                  source=src, field=f"network[{v['label']}].{out_keys[0]}")
             continue
         # outlet at tn: Z0 = rho c0 / A0 at the distal end
-        a0 = math.pi * r_d**2
-        c0 = float(wave_speed0(wall_f, rho))
-        z0 = rho * c0 / a0  # dyn s / cm^5
+        z0 = characteristic_impedance(math.pi * r_d**2, wall_f, rho)  # dyn s / cm^5
         bc, split = _outlet(v, z0, src)
         if split is not None:
             splits[v["label"]] = split
@@ -376,7 +376,6 @@ def _flag(d: dict, key: str, src: str, block: str) -> bool:
 
 # ---- solver -------------------------------------------------------------------------------------
 def _solver_settings(d: dict, period: float, src: str, notes: list) -> dict:
-    from ..settings import SolverSettings
 
     out: dict[str, Any] = {}
     ccfl = _number(d, "Ccfl", src, "solver", positive=True, unit="-")
@@ -431,7 +430,6 @@ def _vessel_keys(vd: dict, i: int, src: str) -> dict:
 
 def _vessel_block(v: dict, src: str):
     """(vessel dict in CGS, f at the distal end [dyn/cm^2], distal radius [cm])."""
-    from ..network import Wall
 
     d, block = v["raw"], v["block"]
     L = _number(d, "L", src, block, positive=True, unit="m")

@@ -21,6 +21,7 @@ from ..case import Case
 from ..errors import InputError
 from ..units import MMHG_DYN_CM2
 from .atomic import atomic_dir
+from .case_json import read_case
 from .jsonfile import read_json
 
 WAVEFORM_COLUMNS = ("vessel", "x_cm", "t_s", "p_mmHg", "q_ml_s", "a_cm2", "u_cm_s")
@@ -195,7 +196,7 @@ def read_simulation(sim_dir) -> SimulationRecord:
         lost = [k for k in SUMMARY_KEYS if not isinstance(summary, dict) or k not in summary]
         raise InputError(f"missing keys {', '.join(lost)}; accepted: a summary written by cow-pipeline simulate",
                          source=str(sim_dir / "summary.json"))
-    case = Case.load(sim_dir / "case.json")
+    case = read_case(sim_dir / "case.json")
     npz_path = sim_dir / "fields.npz"
     try:
         with open(npz_path, "rb") as fh, np.load(fh) as z:

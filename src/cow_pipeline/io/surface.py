@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from .atomic import atomic_path
 
 SURFACE_SUFFIXES = (".stl", ".vtp", ".vtk", ".ply", ".obj")
 
@@ -130,7 +131,6 @@ def write_surface(poly, path) -> None:
     """Write STL/VTP/VTK/PLY (atomic). STL headers get SPACE=LPS like 3D Slicer's."""
     import vtk
 
-    from .atomic import atomic_path
 
     path = Path(path)
     suffix = path.suffix.lower()

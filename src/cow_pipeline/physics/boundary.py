@@ -29,11 +29,11 @@ from typing import ClassVar
 import numpy as np
 
 from ..errors import InputError
-from ..network import EH_WHY, RADIUS_CM, RADIUS_WHY
 from ..params import Param, parse_block
 from ..units import MMHG_DYN_CM2
 from . import structured_tree as st
 from .inflow import FLOW_ML_S, PERIOD_S, TIME_S, PeriodicWaveform
+from .wall import EH_WHY, OLUFSEN_K1_DYN_CM2, OLUFSEN_K2_PER_CM, OLUFSEN_K3_DYN_CM2, RADIUS_CM, RADIUS_WHY
 
 # Physical ranges shared by the outlet declarations here and in patient.yaml (cases.OUTLET_SPEC)
 R_RANGE = (0.0, 1.0e12)  # dyn s/cm^5
@@ -305,11 +305,11 @@ TREE_SPEC = (
           why="a capillary's radius is 2-5 um; 1 cm is above any cerebral outlet's root",
           doc="vessels narrower than this are terminal (Z_L = 0); 0.01 cm = 100 um, the arteriolar end of "
               "Olufsen et al. 2000's trees"),
-    Param(name="k1_dyn_cm2", unit="dyn/cm^2", default=2.0e7, range=(0.0, 1.0e9), why=EH_WHY,
+    Param(name="k1_dyn_cm2", unit="dyn/cm^2", default=OLUFSEN_K1_DYN_CM2, range=(0.0, 1.0e9), why=EH_WHY,
           doc="tree wall: E h / r = k1 exp(k2 r) + k3 (Olufsen)"),
-    Param(name="k2_per_cm", unit="1/cm", default=-22.53, range=(-1000.0, 0.0),
+    Param(name="k2_per_cm", unit="1/cm", default=OLUFSEN_K2_PER_CM, range=(-1000.0, 0.0),
           why="E h / r0 falls with the radius, Olufsen 2000: -22.53", doc="tree wall, Olufsen's k2"),
-    Param(name="k3_dyn_cm2", unit="dyn/cm^2", default=8.65e5, range=(0.0, 1.0e9), why=EH_WHY,
+    Param(name="k3_dyn_cm2", unit="dyn/cm^2", default=OLUFSEN_K3_DYN_CM2, range=(0.0, 1.0e9), why=EH_WHY,
           doc="tree wall, Olufsen's k3"),
     Param(name="p_out_dyn_cm2", unit="dyn/cm^2", default=0.0, range=P_OUT_DYN_CM2, why=P_OUT_DYN_WHY,
           doc="pressure at the tree's terminal vessels"),

@@ -47,8 +47,8 @@ import numpy as np
 # import, and a cohort runs six processes per patient of which only those with structured-tree outlets
 # ever compute a tree.
 
-# Olufsen's fit of E h / r0 (also the network's default wall, physics/wall.py)
-K1, K2, K3 = 2.0e7, -22.53, 8.65e5
+from .wall import (OLUFSEN_K1_DYN_CM2, OLUFSEN_K2_PER_CM, OLUFSEN_K3_DYN_CM2, compliance_per_length,
+                   olufsen_eh_over_r0, wave_speed0)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -60,13 +60,13 @@ class TreeGeometry:
     beta: float = 0.58
     lrr: float = 50.0
     r_min_cm: float = 0.01
-    k1_dyn_cm2: float = K1
-    k2_per_cm: float = K2
-    k3_dyn_cm2: float = K3
+    k1_dyn_cm2: float = OLUFSEN_K1_DYN_CM2
+    k2_per_cm: float = OLUFSEN_K2_PER_CM
+    k3_dyn_cm2: float = OLUFSEN_K3_DYN_CM2
 
     def eh_over_r(self, r_cm: float) -> float:
-        """E h / r0 [dyn/cm^2] of a tree vessel of radius r (Olufsen's fit)."""
-        return self.k1_dyn_cm2 * math.exp(self.k2_per_cm * r_cm) + self.k3_dyn_cm2
+        """E h / r0 [dyn/cm^2] of a tree vessel of radius r (Olufsen's fit, physics/wall.py)."""
+        return float(olufsen_eh_over_r0(r_cm, self.k1_dyn_cm2, self.k2_per_cm, self.k3_dyn_cm2))
 
     def radius(self, a: int, b: int) -> float:
         return self.r_root_cm * self.alpha**a * self.beta**b
@@ -109,7 +109,8 @@ def tube_impedance(r_cm: float, l_cm: float, z_load, omega: np.ndarray, *, eh_ov
     out[zero] = z_load[zero] + 8.0 * mu * l_cm / (math.pi * r_cm**4)
     w_ = omega[~zero]
     if w_.size:
-        C = 3.0 * A * r_cm / (2.0 * eh_over_r * r_cm)  # 3 A r / (2 E h), with E h = (E h / r) r
+        # 3 A r / (2 E h): the wall law's compliance at A0 with f = (4/3) E h / r
+        C = compliance_per_length(A, float(wave_speed0(4.0 / 3.0 * eh_over_r, rho)), rho)
         F = womersley_factor(r_cm * np.sqrt(w_ * rho / mu))
         g = np.sqrt(C * A * (1.0 - F) / rho)
         c = np.sqrt(A * (1.0 - F) / (rho * C))

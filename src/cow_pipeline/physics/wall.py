@@ -30,12 +30,40 @@ LAW_SIGN = {"olufsen": -1, "sqrt": +1}
 # openBF's empirical wall thickness h(R0) (R0 in m): a exp(b R0) + c exp(d R0), times R0
 _OPENBF_H = (0.2802, -505.3, 0.1324, -11.14)
 
+# Ranges of a wall's and a vessel's declarations (network.py, the structured tree's in boundary.py), with reasons
+EH_WHY = ("E h / r0 of arteries is 1e5-1e7 dyn/cm^2, Olufsen 2000's fit has k1 2e7 and k3 8.65e5; 1e9 is a "
+          "hundred times the stiffest")
+RADIUS_CM = (1.0e-3, 5.0)
+RADIUS_WHY = ("from 10 um, an arteriole, where angiography resolves 0.1 mm, to 5 cm, the widest aortic aneurysms "
+              "being 10 cm across")
+
+#: Olufsen et al. 2000's fit of E h / r0 (thesis (2.12)): k1 [dyn/cm^2], k2 [1/cm], k3 [dyn/cm^2]; the
+#: defaults of the network's wall (network.WALL_SPEC) and of the structured tree's vessels
+OLUFSEN_K1_DYN_CM2, OLUFSEN_K2_PER_CM, OLUFSEN_K3_DYN_CM2 = 2.0e7, -22.53, 8.65e5
+
+
+def olufsen_eh_over_r0(r0_cm, k1_dyn_cm2, k2_per_cm, k3_dyn_cm2):
+    """E h / r0 = k1 exp(k2 r0) + k3 [dyn/cm^2] at undeformed radius r0 [cm] (Olufsen et al. 2000)."""
+    return k1_dyn_cm2 * np.exp(k2_per_cm * np.asarray(r0_cm, dtype=float)) + k3_dyn_cm2
+
+
+def compliance_per_length(A, c, rho):
+    """C' = dA/dp = A / (rho c^2) [cm^2 / (dyn/cm^2)] at area A with wave speed c(A), for both laws
+    (c^2 = (A / rho) dp/dA, module docstring); at A0, 2 A0 / f = 3 A0 r0 / (2 E h) (thesis (3.24))."""
+    return A / (rho * c**2)
+
+
+def characteristic_impedance(A0, f, rho):
+    """Z0 = rho c0 / A0 [dyn s/cm^5], c0 = sqrt(f / (2 rho)): the impedance of a reflection-free end
+    (Alastruey et al. 2007: a Windkessel's R1, an openBF absorbing outlet)."""
+    return rho * float(wave_speed0(f, rho)) / A0
+
 
 def stiffness_f(wall, r0_cm):
     """f = (4/3) E h / r0 in dyn/cm^2 at undeformed radius r0 [cm]."""
     r0 = np.asarray(r0_cm, dtype=float)
     if wall.stiffness == "olufsen_fit":
-        return (4.0 / 3.0) * (wall.k1_dyn_cm2 * np.exp(wall.k2_per_cm * r0) + wall.k3_dyn_cm2)
+        return (4.0 / 3.0) * olufsen_eh_over_r0(r0, wall.k1_dyn_cm2, wall.k2_per_cm, wall.k3_dyn_cm2)
     if wall.stiffness == "constant_Eh":
         return (4.0 / 3.0) * wall.E_dyn_cm2 * wall.h_cm / r0
     a, b, c, d = _OPENBF_H

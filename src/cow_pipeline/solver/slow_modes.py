@@ -112,7 +112,8 @@ def _pieces(grid, vi, q_mean, A_mean, c_mean, state_of, next_row) -> tuple[Vesse
     def per_piece(y):
         return np.diff(np.interp(xs, x, _cumulative(x, y)))
 
-    C, L, R = per_piece(A / (grid.rho * c**2)), per_piece(grid.rho / A), per_piece(grid.resistance_per_cm(A, seg))
+    C, L, R = (per_piece(wall_law.compliance_per_length(A, c, grid.rho)), per_piece(grid.rho / A),
+               per_piece(grid.resistance_per_cm(A, seg)))
     for sid in grid.seg_of_vessel[vi]:  # stenosis losses, linearised about the mean flow, where they are
         for e, xe in ((2 * sid, grid.segments[sid].x0_cm), (2 * sid + 1, grid.segments[sid].x1_cm)):
             la, lb, _ = grid.end_losses.get(e, (0.0, 0.0, 0.0))

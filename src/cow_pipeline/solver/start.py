@@ -146,7 +146,7 @@ def _segment_cells(grid, sid, p_mean):
     c = wall_law.wave_speed_array(np.ascontiguousarray(A), np.ascontiguousarray(A0), np.ascontiguousarray(f), law,
                                   grid.rho)
     dx = np.diff(grid.x_node[o:o + n])
-    return dx, grid.resistance_per_cm(A, sid), grid.rho / A, A / (grid.rho * c**2)
+    return dx, grid.resistance_per_cm(A, sid), grid.rho / A, wall_law.compliance_per_length(A, c, grid.rho)
 
 
 def _cell_matrices(cells, omega):
