@@ -61,11 +61,8 @@ class StepSetter:
 def step_setter(grid, states) -> StepSetter:
     """The node that bounds the step over `states`, [(label, A, Q)], with its vessel's figures."""
     best = None
-    dx = np.repeat(grid.dx, grid.nn)
     for label, A, Q in states:
-        c = grid.wave_speed_at(A)
-        u = np.abs(Q / A)
-        dt = dx / (u + c)
+        dt, u, c = grid.node_stable_dt(A, Q)
         i = int(np.argmin(dt))
         if best is None or dt[i] < best[0]:
             best = (float(dt[i]), i, label, float(u[i]), float(c[i]))

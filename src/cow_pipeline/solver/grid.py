@@ -324,9 +324,12 @@ class Grid:
         law = np.repeat(self.seg_law, self.nn).astype(np.int64)
         return wall_law.wave_speed_array(np.ascontiguousarray(A, dtype=float), self.A0, self.f, law, self.rho)
 
-    def segment_stable_dt(self, A: np.ndarray, Q: np.ndarray) -> np.ndarray:
-        """The CFL bound (2.22) of each segment for the state (A, Q): min over its nodes of dx / (|u| + c)."""
+    def node_stable_dt(self, A: np.ndarray, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The CFL bound (2.22) dx / (|u| + c) at every node for the state (A, Q), with |u| and c [s, cm/s]."""
         c = self.wave_speed_at(A)
-        lam = np.abs(Q / A) + c
-        node_dt = np.repeat(self.dx, self.nn) / lam
-        return np.minimum.reduceat(node_dt, self.off)
+        u = np.abs(Q / A)
+        return np.repeat(self.dx, self.nn) / (u + c), u, c
+
+    def segment_stable_dt(self, A: np.ndarray, Q: np.ndarray) -> np.ndarray:
+        """The CFL bound (2.22) of each segment for the state (A, Q): min over its nodes."""
+        return np.minimum.reduceat(self.node_stable_dt(A, Q)[0], self.off)
