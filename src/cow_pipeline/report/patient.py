@@ -412,6 +412,9 @@ def _render(patient_results, records, metrics, wia, order, figs, patient_dir, pl
     solver_rows = [{"scenario": r.scenario, "converged": "yes" if r.summary["converged"] else "NO",
                     "cycles": r.summary["cycles"], "dt [s]": r.summary["dt_s"],
                     "probe sampling [ms]": 1e3 * r.sample_dt_s, "cells": r.summary["n_cells"],
+                    # local time stepping (docs/solver.md): which vessels took several substeps per step
+                    "substeps": (f"{r.summary['substeps']} on {len(r.summary.get('substepped_vessels') or [])} vessels"
+                                 if r.summary.get("substeps", 1) > 1 else "none"),
                     "mass-balance error": r.summary["mass_balance_error"], "wall time [s]": r.summary["wall_time_s"],
                     "last Δp [mmHg]": (r.summary.get("cycle_changes") or [{"dp_mmHg": float("nan")}])[-1]["dp_mmHg"]}
                    for r in records]
