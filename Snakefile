@@ -41,8 +41,9 @@ rule all:
 
 # At the end, one line per patient (cases simulated, failures, where the report is). When a job failed
 # (with --keep-going the others have finished by now) the cohort rule could not run: the cohort report is
-# built here from what exists, listing the failed patients with the reason from their logs.
-STATUS = f"{COW} status {RESULTS} --patients {' '.join(cohort_patients())}"
+# built here from what exists, listing the failed patients with the reason from their status files. The
+# handlers run in snakemake's own process (COW_HERE), not in a rule's environment.
+STATUS = f"{COW_HERE} status {RESULTS} --patients {' '.join(cohort_patients())}"
 
 
 onsuccess:
@@ -52,10 +53,10 @@ onsuccess:
 
 onerror:
     if cohort_patients():
-        cohort_dir = os.path.join(RESULTS, "cohort")
-        cohort_log = os.path.join(RESULTS, "logs", "cohort.log")
+        cohort_dir = str(COHORT.cohort_dir)
+        cohort_log = str(COHORT.log)
         shell(
-            f"mkdir -p {os.path.dirname(cohort_log)} && {COW} cohort {RESULTS} --out {cohort_dir} "
+            f"mkdir -p {os.path.dirname(cohort_log)} && {COW_HERE} cohort {RESULTS} --out {cohort_dir} "
             f"--patients {' '.join(cohort_patients())} > {cohort_log} 2>&1 "
             f"&& echo 'cohort report (with the failed patients listed): {cohort_dir}/report.html' "
             f"|| echo 'the cohort report could not be built: see {cohort_log}'"

@@ -5,6 +5,11 @@ Core modules (network, physics, solver, analysis) are CGS inside and never impor
 workflow packages.
 """
 
+import os
+from pathlib import Path
+
+from .errors import InputError
+
 __version__ = "0.1.0"
 
 
@@ -15,11 +20,6 @@ def workflow_snakefile():
     (`pip install -e .`, what `make venv` does) finds it there. A non-editable install does not carry it:
     set COW_PIPELINE_SNAKEFILE to the Snakefile of a checkout of the same version (docs/contracts.md).
     """
-    import os
-    from pathlib import Path
-
-    from .errors import InputError
-
     given = os.environ.get("COW_PIPELINE_SNAKEFILE")
     path = Path(given) if given else Path(__file__).resolve().parents[2] / "Snakefile"
     if not path.is_file():

@@ -26,6 +26,8 @@ from . import provenance
 from .case_files import load_case_any
 from .errors import CowError, InputError, NumericalError
 from .io.atomic import atomic_write_text
+from .io.results import write_results
+from .solver import prepare
 
 MANIFEST_FORMAT = "cow_pipeline.batch/1"
 
@@ -67,9 +69,6 @@ def result_line(case, result, out_dir) -> str:
 
 def run_case(case, out_dir: Path, *, store_fields: bool = True, prepared=None, indent: str = "  "):
     """Run one case (reusing `prepared`, a Simulation of the same physics, if given) and write its folder."""
-    from .io.results import write_results
-    from .solver import prepare
-
     sim = prepared if prepared is not None else prepare(case)
     sim.case = case  # same physics (physics_key); only the name and metadata differ
     result = sim.run(store_fields=store_fields, on_cycle=progress_printer(case, indent=indent))
@@ -96,7 +95,8 @@ def _remove_previous(out_root: Path, name: str) -> None:
 def simulate_batch(case_paths, out_root: Path, *, manifest: Path | None = None, store_fields: bool = True,
                    cycles: int | None = None) -> dict:
     """Run every case; return the manifest dict. Raises InputError before writing anything if a case is
-    bad input, NumericalError after the others ran if some cases failed."""
+    bad input, NumericalError after the others ran if some cases failed (InputError if every failure was
+    bad input); that error's `cases` attribute holds the manifest's rows (the status file lists them)."""
     t0 = time.perf_counter()
     out_root = Path(out_root)
     paths = [Path(p) for p in case_paths]
@@ -143,7 +143,9 @@ def simulate_batch(case_paths, out_root: Path, *, manifest: Path | None = None, 
     if failures:
         msg = (f"{len(failures)} of {len(cases)} cases failed, the others were written to {out_root}/: "
                + "; ".join(f for f, _ in failures))
-        raise InputError(msg) if all(bad for _, bad in failures) else NumericalError(msg)
+        error = InputError(msg) if all(bad for _, bad in failures) else NumericalError(msg)
+        error.cases = rows
+        raise error
     record = {"format": MANIFEST_FORMAT, "finished": provenance.now_utc(), "wall_time_s": round(wall, 3),
               "cases": rows}
     if manifest is not None:

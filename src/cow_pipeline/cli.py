@@ -14,63 +14,76 @@ import sys
 import threading
 import warnings
 from pathlib import Path
+from typing import NamedTuple
 
+from .analysis.tables import analyse_patient
+from .batch import result_line, run_case, simulate_batch, with_cycles
 from .case_files import load_case_any
+from .cases import build_cases, read_network_json
 from .errors import CowError, InputError
+from .geometry import run_geometry
+from .io.analysis_files import write_analysis
+from .io.atomic import atomic_dir, atomic_write_text
+from .io.results import read_simulation
+from .layout import ResultsLayout
+from .new_patient import new_patient
+from .patient_folder import check_patient, provenance_json
+from .report.cohort import build_cohort, patient_status
+from .report.patient import build_patient_report
+from .stage_status import FAILED, OK, input_hashes, write_status
 
 EXIT_BAD_INPUT = 2
+#: the workflow stage each stage command is (its status file's "stage")
+STAGE_OF_COMMAND = {"check": "check", "geometry": "geometry", "cases": "cases", "simulate-batch": "simulate",
+                    "analyse": "analyse", "report": "report"}
 
 
-def cmd_simulate(args) -> int:
-    from .batch import result_line, run_case, with_cycles
+class Done(NamedTuple):
+    """What a command did: `line` is printed (when not empty); `reason` (default: line) and `cases` go to
+    its status file."""
 
+    line: str
+    reason: str = ""
+    cases: list | None = None
+
+
+def cmd_simulate(args) -> Done:
     case = load_case_any(Path(args.case), patient=Path(args.patient) if args.patient else None,
                          scenario=args.scenario)
     case = with_cycles(case, args.cycles)
     _, result = run_case(case, Path(args.out), store_fields=not args.no_fields, indent="")
-    print(result_line(case, result, args.out), flush=True)
+    line = result_line(case, result, args.out)
+    print(line, flush=True)
     if not result.converged:
         print(f"warning: {case.name} did not reach the periodic state within {result.cycles} cycles "
               f"(last changes {result.history[-1] if result.history else 'n/a'}); summary.json says converged: false",
               file=sys.stderr)
-    return 0
+    return Done("", reason=line)
 
 
-def cmd_simulate_batch(args) -> int:
-    from .batch import simulate_batch
+def cmd_simulate_batch(args) -> Done:
+    record = simulate_batch([Path(c) for c in args.cases], Path(args.out_root),
+                            manifest=Path(args.manifest) if args.manifest else None, store_fields=not args.no_fields,
+                            cycles=args.cycles)
+    n = len(record["cases"])
+    return Done("", reason=f"batch done: {n} of {n} case(s) ran, 0 failed"
+                + (f"; wrote {args.manifest}" if args.manifest else ""), cases=record["cases"])
 
-    simulate_batch([Path(c) for c in args.cases], Path(args.out_root),
-                   manifest=Path(args.manifest) if args.manifest else None, store_fields=not args.no_fields,
-                   cycles=args.cycles)
-    return 0
 
-
-def cmd_check(args) -> int:
-    from .io.atomic import atomic_write_text
-    from .patient_folder import check_patient, provenance_json
-
+def cmd_check(args) -> Done:
     plan = check_patient(Path(args.patient_dir))
     if args.out:
         atomic_write_text(Path(args.out), provenance_json(plan))
     shown = ", ".join(plan.scenarios[:8]) + (f", ... ({len(plan.scenarios)} in all)" if len(plan.scenarios) > 8 else "")
-    print(f"{plan.patient}: checked; network from {plan.network} {plan.network_file.name}; "
-          f"{len(plan.scenarios)} scenario(s): {shown}" + (f"; wrote {args.out}" if args.out else ""))
-    return 0
+    return Done(f"{plan.patient}: checked; network from {plan.network} {plan.network_file.name}; "
+                f"{len(plan.scenarios)} scenario(s): {shown}" + (f"; wrote {args.out}" if args.out else ""))
 
 
-def cmd_status(args) -> int:
-    from .report.cohort import patient_status
-
-    results = Path(args.results)
-    for pid in args.patients:
-        print(patient_status(pid, results / pid))
-    return 0
+def cmd_status(args) -> Done:
+    return Done("\n".join(patient_status(pid, ResultsLayout.of(args.results, pid)) for pid in args.patients))
 
 
-def cmd_cases(args) -> int:
-    from .cases import build_cases, read_network_json
-    from .io.atomic import atomic_dir, atomic_write_text
-
+def cmd_cases(args) -> Done:
     rows = read_network_json(Path(args.network)) if args.network else None
     cases = build_cases(Path(args.patient), vessel_rows=rows)
     out = Path(args.out)
@@ -81,41 +94,30 @@ def cmd_cases(args) -> int:
             raise InputError(f"no scenario '{args.scenario}'; accepted: {names}", source=args.patient,
                              field="scenarios")
         atomic_write_text(out, json.dumps(chosen[0].to_dict(), indent=1))
-        print(f"wrote {out}")
-        return 0
+        return Done(f"wrote {out}")
     with atomic_dir(out) as tmp:
         for c in cases:
             (tmp / f"{c.metadata['scenario']}.json").write_text(json.dumps(c.to_dict(), indent=1))
-    print(f"wrote {len(cases)} cases to {out}: {', '.join(c.metadata['scenario'] for c in cases)}")
-    return 0
+    return Done(f"wrote {len(cases)} cases to {out}: {', '.join(c.metadata['scenario'] for c in cases)}")
 
 
-def cmd_geometry(args) -> int:
+def cmd_geometry(args) -> Done:
     try:
-        from .geometry import run_geometry
-    except ImportError as e:  # the geometry extras are not installed
+        run_geometry(Path(args.input), Path(args.out), patient_yaml=Path(args.patient) if args.patient else None)
+    except ModuleNotFoundError as e:  # the geometry extras (vtk, vmtk, SimpleITK) are not installed
         raise InputError(f"the geometry stage is not available ({e})", source=args.input) from None
-    run_geometry(Path(args.input), Path(args.out), patient_yaml=Path(args.patient) if args.patient else None)
     names = [v["name"] for v in json.loads((Path(args.out) / "network.json").read_text())["vessels"]]
-    print(f"{args.input}: {len(names)} vessels ({', '.join(names)}); wrote {args.out}/network.json, vessels.csv"
-          + (" and qc.png" if (Path(args.out) / "qc.png").is_file() else ""))
-    return 0
+    return Done(f"{args.input}: {len(names)} vessels ({', '.join(names)}); wrote {args.out}/network.json, vessels.csv"
+                + (" and qc.png" if (Path(args.out) / "qc.png").is_file() else ""))
 
 
-def cmd_new_patient(args) -> int:
-    from .new_patient import new_patient
-
+def cmd_new_patient(args) -> Done:
     out = new_patient(Path(args.input), Path(args.out))
-    print(f"wrote {out}/ (patient.yaml, README.md, inflow.csv, Snakefile and the input); run it with: "
-          f"cd {out} && snakemake --cores 2")
-    return 0
+    return Done(f"wrote {out}/ (patient.yaml, README.md, inflow.csv, Snakefile and the input); run it with: "
+                f"cd {out} && snakemake --cores 2")
 
 
-def cmd_analyse(args) -> int:
-    from .analysis.tables import analyse_patient
-    from .io.analysis_files import write_analysis
-    from .io.results import read_simulation
-
+def cmd_analyse(args) -> Done:
     records = [read_simulation(Path(d)) for d in args.sim_dirs]
     names = [r.scenario for r in records]
     dup = sorted({n for n in names if names.count(n) > 1})
@@ -123,28 +125,29 @@ def cmd_analyse(args) -> int:
         raise InputError(f"scenario '{dup[0]}' given twice; accepted: one result folder per scenario",
                          source=str(args.sim_dirs[names.index(dup[0])]))
     write_analysis(Path(args.out), analyse_patient(records))
-    print(f"analysed {len(records)} scenario(s): {', '.join(names)}; wrote {args.out}/metrics.csv, sweep.csv "
-          "and <scenario>/{wia,wia_series}.csv")
-    return 0
+    return Done(f"analysed {len(records)} scenario(s): {', '.join(names)}; wrote {args.out}/metrics.csv, sweep.csv "
+                "and <scenario>/{wia,wia_series}.csv")
 
 
-def cmd_report(args) -> int:
-    from .report.patient import build_patient_report
-
+def cmd_report(args) -> Done:
     out = build_patient_report(Path(args.patient_results), Path(args.out),
                                patient_dir=Path(args.patient_dir) if args.patient_dir else None)
-    print(f"wrote {out} ({out.stat().st_size / 1e6:.2f} MB)")
-    return 0
+    return Done(f"wrote {out} ({out.stat().st_size / 1e6:.2f} MB)")
 
 
-def cmd_cohort(args) -> int:
-    from .report.cohort import build_cohort
-
+def cmd_cohort(args) -> Done:
     out, missing = build_cohort(Path(args.results), Path(args.out), patients=args.patients or None)
-    print(f"wrote {out}/summary.csv and {out}/report.html")
     for m in missing:
         print(f"missing patient {m['patient']}: {m['reason']}", file=sys.stderr)
-    return 0
+    return Done(f"wrote {out}/summary.csv and {out}/report.html")
+
+
+def add_status_options(parser: argparse.ArgumentParser) -> None:
+    """--status and --status-inputs of a stage command (the workflow passes them; stage_status.py)."""
+    parser.add_argument("--status", metavar="FILE",
+                        help="status file to write when the command ends, ok or failed (removed when it starts)")
+    parser.add_argument("--status-inputs", nargs="*", default=[], metavar="PATH",
+                        help="the job's input files and folders, listed with SHA-256 in the status file")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -165,10 +168,12 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--manifest", help="write this JSON list of the cases run, last, only if every case succeeded")
     b.add_argument("--cycles", type=int, help="override the maximum number of cycles")
     b.add_argument("--no-fields", action="store_true", help="do not store full fields in fields.npz")
+    add_status_options(b)
     b.set_defaults(func=cmd_simulate_batch)
     k = sub.add_parser("check", help="check a patient folder; write its provenance record")
     k.add_argument("patient_dir", help="the patient's folder (patient.yaml and its files)")
     k.add_argument("--out", help="provenance.json to write (configuration, input SHA-256, versions, git revision)")
+    add_status_options(k)
     k.set_defaults(func=cmd_check)
     t = sub.add_parser("status", help="one line per patient: cases run, failures, where the report is")
     t.add_argument("results", help="the results folder (one sub-folder per patient)")
@@ -179,11 +184,13 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--network", help="network.json from the geometry stage (default: the patient's table)")
     c.add_argument("--scenario", help="write only this scenario, to the file --out")
     c.add_argument("--out", required=True, help="output folder (or file, with --scenario)")
+    add_status_options(c)
     c.set_defaults(func=cmd_cases)
     g = sub.add_parser("geometry", help="segmentation -> labelled vessel network")
     g.add_argument("input", help="surface, label map, centerline file or vessel table")
     g.add_argument("--out", required=True, help="output folder")
     g.add_argument("--patient", help="patient.yaml (labels, inlet choice)")
+    add_status_options(g)
     g.set_defaults(func=cmd_geometry)
     n = sub.add_parser("new-patient", help="a patient folder for one segmentation, with defaults that name no vessel")
     n.add_argument("input", help="label map, surface, centerlines (.vtp, .swc, Slicer markups), network.json or "
@@ -193,11 +200,13 @@ def build_parser() -> argparse.ArgumentParser:
     a = sub.add_parser("analyse", help="wave intensity, metrics and sweep tables of simulation results")
     a.add_argument("sim_dirs", nargs="+", metavar="SIM_DIR", help="result folders sim/<scenario>/ of one patient")
     a.add_argument("--out", required=True, help="output folder (metrics.csv, sweep.csv, <scenario>/{wia,wia_series}.csv)")
+    add_status_options(a)
     a.set_defaults(func=cmd_analyse)
     r = sub.add_parser("report", help="a patient's self-contained report.html")
     r.add_argument("patient_results", help="results/<patient>/ (with sim/ and, if run, analysis/ and geometry/)")
     r.add_argument("--out", required=True, help="report .html file; figures go to figures/ beside it")
     r.add_argument("--patient-dir", help="the patient's input folder, listed with SHA-256 in the report")
+    add_status_options(r)
     r.set_defaults(func=cmd_report)
     h = sub.add_parser("cohort", help="cohort summary.csv and report.html over all patients' results")
     h.add_argument("results", help="the results folder (one sub-folder per patient)")
@@ -211,6 +220,22 @@ def _stop(signum, frame):
     raise KeyboardInterrupt
 
 
+class StatusFile:
+    """A stage command's status file (`--status`), or nothing when the command was run without one."""
+
+    def __init__(self, args):
+        self.path = Path(args.status) if getattr(args, "status", None) else None
+        self.stage = STAGE_OF_COMMAND.get(args.command, args.command)
+        self.inputs = getattr(args, "status_inputs", [])
+        if self.path is not None:
+            self.path.unlink(missing_ok=True)  # a job killed before its end leaves no status, not an old one
+
+    def write(self, status: str, reason: str, cases: list | None = None) -> None:
+        if self.path is not None:
+            write_status(self.path, stage=self.stage, status=status, reason=reason,
+                         inputs=input_hashes(self.inputs), cases=cases)
+
+
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -218,15 +243,28 @@ def main(argv=None) -> int:
         signal.signal(signal.SIGTERM, _stop)  # a cancelled job cleans up its temporaries like Ctrl-C
     warnings.simplefilter("default")
     warnings.formatwarning = lambda msg, cat, *a, **k: f"warning: {msg}\n"
+    status = StatusFile(args)
     try:
-        return args.func(args)
+        done = args.func(args)
     except CowError as e:
         kind = "bad input" if isinstance(e, InputError) else "numerical failure"
-        print(f"cow-pipeline {args.command}: {kind}: {e}", file=sys.stderr)
+        message = f"cow-pipeline {args.command}: {kind}: {e}"
+        print(message, file=sys.stderr)
+        status.write(FAILED, message, cases=getattr(e, "cases", None))
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
-        print(f"cow-pipeline {args.command}: interrupted; what was being written was removed", file=sys.stderr)
+        message = f"cow-pipeline {args.command}: interrupted; what was being written was removed"
+        print(message, file=sys.stderr)
+        status.write(FAILED, message)
         return 130
+    except Exception as e:  # a bug: the traceback goes to the log, the status says where to look
+        status.write(FAILED, f"cow-pipeline {args.command}: internal error: {type(e).__name__}: {e} (the traceback "
+                             "is in the log)")
+        raise
+    if done.line:
+        print(done.line, flush=True)
+    status.write(OK, done.reason or done.line, cases=done.cases)
+    return 0
 
 
 if __name__ == "__main__":

@@ -17,8 +17,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from . import provenance
+from .cases import build_cases, load_patient, read_waveform_csv
 from .errors import InputError
 from .io.yamlfile import read_yaml
+from .sweeps import sweep_scenario_names
 
 PATIENT_FILE = "patient.yaml"
 SEGMENTATION_SUFFIXES = (".nii", ".nii.gz", ".nrrd", ".nhdr", ".mha", ".mhd", ".stl", ".vtp", ".vtk", ".ply", ".obj",
@@ -96,8 +98,6 @@ def _named_file(folder: Path, name, src: str, field: str, *, folder_ok: bool = F
 
 
 def _scenario_names(p: dict, src: str) -> tuple:
-    from .sweeps import sweep_scenario_names
-
     names = []
     for i, s in enumerate(p["scenarios"] or [{"name": "baseline"}]):
         name = s.get("name") if isinstance(s, dict) else None
@@ -119,8 +119,6 @@ def _scenario_names(p: dict, src: str) -> tuple:
 
 def plan_patient(folder) -> PatientPlan:
     """What the workflow needs to plan a patient's jobs, from patient.yaml and the folder listing."""
-    from .cases import load_patient
-
     folder = Path(folder)
     if not folder.is_dir():
         raise InputError("not a folder; accepted: a patient folder holding a patient.yaml", source=str(folder))
@@ -162,8 +160,6 @@ def check_patient(folder) -> PatientPlan:
     """`plan_patient` plus the checks that read files: a vessel-table (or network_json) patient's cases are
     all built (every block, vessel and boundary condition checked); a segmentation patient's inflow tables
     are read and its segmentation must not be empty (the geometry stage reads it)."""
-    from .cases import build_cases, read_waveform_csv
-
     plan = plan_patient(folder)
     src = str(plan.folder / PATIENT_FILE)
     if plan.network == "segmentation":

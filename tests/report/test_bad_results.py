@@ -9,6 +9,7 @@ import pandas as pd
 import pytest
 
 from cow_pipeline.cli import main
+from cow_pipeline.stage_status import write_status
 
 from .conftest import PATIENT, SCENARIOS
 
@@ -58,10 +59,12 @@ def test_report_without_results(tmp_path, capsys):
 def test_cohort_lists_a_missing_patient_with_its_reason(results_root, tmp_path, capsys):
     results = tmp_path / "results"
     shutil.copytree(results_root / PATIENT.name, results / "patient_a")
-    # patient_b: its simulation failed; the workflow left only its log
+    # patient_b: its simulation failed; the workflow left its log and its status file
     (results / "patient_b" / "logs").mkdir(parents=True)
-    (results / "patient_b" / "logs" / "simulate_baseline.log").write_text(
-        "cow-pipeline simulate: bad input: patient.yaml: field 'inlets[0].waveform_csv': file not found\n")
+    reason = "cow-pipeline simulate-batch: bad input: patient.yaml: field 'inlets[0].waveform_csv': file not found"
+    (results / "patient_b" / "logs" / "simulate_1.log").write_text(reason + "\n")
+    write_status(results / "patient_b" / "status" / "simulate_1.json", stage="simulate", status="failed",
+                 reason=reason, inputs={})
     code, err = run(capsys, "cohort", str(results), "--out", str(results / "cohort"),
                     "--patients", "patient_a", "patient_b", "patient_c")
     assert code == 0
@@ -70,7 +73,7 @@ def test_cohort_lists_a_missing_patient_with_its_reason(results_root, tmp_path, 
     assert len(summary) == len(SCENARIOS) * 3
     assert summary.columns[0] == "patient" and {"scenario", "vessel", "p_mean_mmHg"} <= set(summary.columns)
     html = (results / "cohort" / "report.html").read_text()
-    assert "patient_b" in html and "waveform_csv" in html and "file not found" in html
+    assert "patient_b" in html and f"simulate_1.log: {reason}" in html.replace("&#39;", "'")
     assert "patient_c" in html and "no results folder" in html
     assert 'href="../patient_a/report.html"' in html
     assert "patient_b" in err and "patient_c" in err

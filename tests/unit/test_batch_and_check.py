@@ -148,27 +148,30 @@ def test_check_rejects_a_broken_folder_with_one_paragraph(tmp_path, breakage, wo
 
 def test_a_failure_logged_after_the_analysis_outdates_it(tmp_path):
     """The cohort and the end-of-run lines do not show a patient's old analysis and report as current when
-    a later run of one of its stages failed."""
+    a later run of one of its stages failed (its status file, status/<job>.json, says so)."""
     import os
 
+    from cow_pipeline.layout import ResultsLayout
     from cow_pipeline.report.cohort import build_cohort, patient_status
+    from cow_pipeline.stage_status import write_status
 
     p = tmp_path / "results" / "p1"
     (p / "analysis").mkdir(parents=True)
     (p / "analysis" / "metrics.csv").write_text("scenario,vessel\nx,V\n")
     (p / "report.html").write_text("<html></html>")
-    (p / "logs").mkdir()
-    log = p / "logs" / "simulate_1.log"
-    log.write_text("batch of 1 case(s) -> sim/: x\ncase 1/1 p1/x: FAILED: numerical failure: blew up in 'V'\n")
-    for f, t in ((p / "analysis" / "metrics.csv", 1000), (p / "report.html", 1000), (log, 2000)):
+    reason = ("cow-pipeline simulate-batch: numerical failure: 1 of 1 cases failed, the others were written to "
+              "sim/: p1/x (cases/x.json): numerical failure: blew up in 'V'")
+    status = p / "status" / "simulate_1.json"
+    write_status(status, stage="simulate", status="failed", reason=reason, inputs={},
+                 cases=[{"name": "p1/x", "status": "failed", "reason": "numerical failure: blew up in 'V'"}])
+    for f, t in ((p / "analysis" / "metrics.csv", 1000), (p / "report.html", 1000), (status, 2000)):
         os.utime(f, (t, t))
     _, missing = build_cohort(tmp_path / "results", tmp_path / "results" / "cohort", patients=["p1"])
-    assert missing == [{"patient": "p1", "reason": "simulate_1.log: case 1/1 p1/x: FAILED: numerical failure: "
-                                                   "blew up in 'V'"}]
-    line = patient_status("p1", p)
-    assert line.startswith("p1: FAILED: simulate_1.log: case 1/1 p1/x: FAILED: numerical failure")
+    assert missing == [{"patient": "p1", "reason": f"simulate_1.log: {reason}"}]
+    line = patient_status("p1", ResultsLayout(p))
+    assert line.startswith(f"p1: FAILED: simulate_1.log: {reason}")
     assert "0 case(s) simulated, 1 failed (p1/x)" in line
     (p / "cases").mkdir()
-    os.utime(log, (500, 500))  # a failure from before the cases (and the analysis) were written again
+    os.utime(status, (500, 500))  # a failure from before the cases (and the analysis) were written again
     os.utime(p / "cases", (600, 600))
-    assert patient_status("p1", p) == f"p1: 0 case(s) simulated, 0 failed; report {p / 'report.html'}"
+    assert patient_status("p1", ResultsLayout(p)) == f"p1: 0 case(s) simulated, 0 failed; report {p / 'report.html'}"

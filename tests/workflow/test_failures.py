@@ -4,6 +4,8 @@ and in the cohort report; the good patient finishes."""
 
 from __future__ import annotations
 
+import json
+
 import pytest
 
 from .conftest import SNAKEMAKE, make_cohort, snakemake
@@ -59,6 +61,12 @@ def test_a_broken_patient_fails_alone_with_one_paragraph(broken_run, pid):
     for name in ("cases", "sim", "analysis", "report.html", "figures", "geometry"):
         assert not (r / name).exists(), name
     assert (r / "provenance.json").exists() == (log != "check")
+    # the failed job's status survives Snakemake's removal of its outputs, with the same paragraph
+    status = json.loads((r / "status" / f"{log}.json").read_text())
+    assert (status["stage"], status["status"]) == (log, "failed")
+    assert status["reason"] == lines[0], status
+    assert sorted(p.name for p in (r / "status").iterdir()) == (["check.json"] if log == "check" else
+                                                                ["check.json", f"{log}.json"])
     # the cohort report lists the patient with the reason; the summary line names it too
     page = (wd / "results" / "cohort" / "report.html").read_text()
     missing = page[page.index('id="missing"'):page.index('id="patients"')]

@@ -57,6 +57,18 @@ def test_full_run_writes_every_documented_output(local_run):
         assert (carotid / f).stat().st_size > 0
     assert {"CCA", "ICA", "ECA"} == {v["name"] for v in json.loads((carotid / "network.json").read_text())["vessels"]}
     assert not (res / "kang" / "geometry").exists()  # a vessel-table patient skips the geometry stage
+    for pid in SCENARIOS:  # every job's status: ok, with the SHA-256 of each input it was given
+        for job in stages(pid):
+            status = json.loads((res / pid / "status" / f"{job}.json").read_text())
+            assert (status["stage"], status["job"], status["status"]) == (job.split("_")[0], job, "ok"), status
+            assert status["reason"] and status["inputs"], status
+            for path, sha in status["inputs"].items():
+                assert hashlib.sha256((wd / path).read_bytes()).hexdigest() == sha, (job, path)
+        assert set(json.loads((res / pid / "status" / "check.json").read_text())["inputs"]) == {
+            os.path.join("patients", pid, f) for f in os.listdir(wd / "patients" / pid) if f != "README.md"}
+        batch = json.loads((res / pid / "status" / "simulate_1.json").read_text())
+        assert [os.path.basename(c["out"]) for c in batch["cases"]] == SCENARIOS[pid]
+        assert sorted(batch["inputs"]) == [os.path.join("results", pid, "cases", f"{s}.json") for s in SCENARIOS[pid]]
     import pandas as pd
 
     cohort = pd.read_csv(res / "cohort" / "summary.csv")
@@ -165,20 +177,29 @@ def test_lint_clean(tmp_path):
 
 
 def test_killed_run_leaves_nothing_a_rerun_skips(local_run):
-    """SIGKILL to snakemake and its jobs (power cut, OOM killer, scheduler kill) during kang's first case."""
+    """SIGKILL to snakemake and its jobs (power cut, OOM killer, scheduler kill) during kang's first case.
+
+    No race with the solver: for the killed run the first case is made to run 1000 cycles (minutes; kang
+    converges after 2), so the kill, sent as soon as its log shows cycle 2, always lands inside that case.
+    The case file is edited in place and restored with its time stamp, so Snakemake does not see a change."""
     wd, _ = local_run
     kang = wd / "results" / "kang"
     log = kang / "logs" / "simulate_1.log"
     log.unlink()
+    first = kang / "cases" / f"{SCENARIOS['kang'][0]}.json"
+    original, st = first.read_bytes(), first.stat()
+    endless = json.loads(original)
+    endless["solver"].update(min_cycles=1000, max_cycles=1000)
+    first.write_text(json.dumps(endless, indent=1))
     proc = subprocess.Popen([str(SNAKEMAKE), "--snakefile", str(ROOT / "Snakefile"), "--directory", str(wd), "--cores",
                              "1", "--forcerun", "simulate", "--", "results/kang/report.html"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     try:
-        deadline = time.monotonic() + 120
+        deadline = time.monotonic() + 600  # generous: the event, not the time, ends the wait
         while time.monotonic() < deadline and proc.poll() is None:
             if log.exists() and "cycle 2" in log.read_text():
                 break
-            time.sleep(0.02)
+            time.sleep(0.2)
     finally:
         # snakemake and every job it started share the session (and process group) start_new_session gave it
         try:
@@ -186,6 +207,8 @@ def test_killed_run_leaves_nothing_a_rerun_skips(local_run):
         except ProcessLookupError:
             pass
         proc.wait()
+        first.write_bytes(original)
+        os.utime(first, ns=(st.st_atime_ns, st.st_mtime_ns))
     text = log.read_text()
     assert "cycle 2" in text and "converged after" not in text, text  # killed inside the first case
     # nothing that looks finished: no manifest, no result folder, and the later stages' outputs are gone too
@@ -193,10 +216,13 @@ def test_killed_run_leaves_nothing_a_rerun_skips(local_run):
     assert not [d for d in (kang / "sim").iterdir() if not d.name.startswith(".")]
     for name in ("analysis", "report.html", "figures"):
         assert not (kang / name).exists(), name
+    # and no status of the killed job or of the later ones (none was written: the job never ended)
+    assert sorted(p.name for p in (kang / "status").iterdir()) == ["cases.json", "check.json"]
     assert snakemake(wd, "--unlock").returncode == 0  # the lock of the killed snakemake
     assert planned_jobs(wd) == [("analyse", "kang"), ("cohort", None), ("report", "kang"), ("simulate", "kang")]
     rerun = snakemake(wd, "--cores", "2")
     assert rerun.returncode == 0, rerun.stderr[-3000:]
     assert json.loads((kang / "sim" / "batch_1.json").read_text())["cases"][0]["status"] == "converged"
+    assert json.loads((kang / "status" / "simulate_1.json").read_text())["status"] == "ok"
     assert not list((kang / "sim").glob(".*"))  # the killed write's temporaries were removed
     assert planned_jobs(wd) == []

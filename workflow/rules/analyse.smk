@@ -6,13 +6,14 @@ rule analyse:
     input:
         lambda wc: batch_manifests(wc.patient),
     output:
-        directory(os.path.join(RESULTS, "{patient}", "analysis")),
+        directory(path_str(PATTERN.analysis_dir)),
     conda:
         "../envs/cow_pipeline.yaml"
     log:
-        os.path.join(RESULTS, "{patient}", "logs", "analyse.log"),
+        text=path_str(PATTERN.log("analyse")),
+        status=path_str(PATTERN.status("analyse")),
     benchmark:
-        os.path.join(RESULTS, "{patient}", "benchmarks", "analyse.tsv")
+        path_str(PATTERN.benchmark("analyse"))
     threads: 1
     resources:
         mem_mb=4000,
@@ -21,5 +22,7 @@ rule analyse:
         cow=COW,
         later=lambda wc: later_outputs(wc.patient, "analyse"),
         sims=lambda wc: " ".join(sim_dirs(wc.patient)),
+        inputs=lambda wc, input: status_inputs([*input, *sim_dirs(wc.patient)]),
     shell:
-        "rm -rf {params.later} && {params.cow} analyse {params.sims} --out {output} > {log} 2>&1"
+        "rm -rf {params.later} && {params.cow} analyse {params.sims} --out {output} "
+        "--status {log.status} --status-inputs {params.inputs} > {log.text} 2>&1"

@@ -8,13 +8,14 @@ rule cases:
         network=lambda wc: geometry_source(wc.patient),
         files=lambda wc: patient_files(wc.patient),
     output:
-        directory(os.path.join(RESULTS, "{patient}", "cases")),
+        directory(path_str(PATTERN.cases_dir)),
     conda:
         "../envs/cow_pipeline.yaml"
     log:
-        os.path.join(RESULTS, "{patient}", "logs", "cases.log"),
+        text=path_str(PATTERN.log("cases")),
+        status=path_str(PATTERN.status("cases")),
     benchmark:
-        os.path.join(RESULTS, "{patient}", "benchmarks", "cases.tsv")
+        path_str(PATTERN.benchmark("cases"))
     threads: 1
     resources:
         mem_mb=2000,
@@ -26,5 +27,7 @@ rule cases:
         network_arg=lambda wc, input: (
             f"--network {input.network}" if input.network.endswith(".json") else ""
         ),
+        inputs=lambda wc, input: status_inputs(dict.fromkeys([input.network, *input.files])),
     shell:
-        "rm -rf {params.later} && {params.cow} cases {params.patient} {params.network_arg} --out {output} > {log} 2>&1"
+        "rm -rf {params.later} && {params.cow} cases {params.patient} {params.network_arg} --out {output} "
+        "--status {log.status} --status-inputs {params.inputs} > {log.text} 2>&1"

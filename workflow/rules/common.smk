@@ -8,10 +8,23 @@ import shlex
 import sys
 
 from cow_pipeline.errors import CowError
+from cow_pipeline.layout import CohortLayout, ResultsLayout
 from cow_pipeline.patient_folder import input_files, plan_patient
 
-# The CLI of the environment snakemake runs in (the project's .venv under `make demo`).
-COW = f'"{sys.executable}" -m cow_pipeline'
+# The rules call the `cow-pipeline` entry point found on PATH: with --software-deployment-method conda the
+# rule's environment (workflow/envs/cow_pipeline.yaml) is activated in front of PATH and its cow-pipeline
+# runs; without it, that of the Python environment snakemake runs in (put first on PATH here, so that
+# `.venv/bin/snakemake` works without activating .venv; the jobs inherit PATH).
+COW = "cow-pipeline"
+
+
+envvars:
+    "PATH",
+
+
+os.environ["PATH"] = os.pathsep.join([os.path.dirname(sys.executable), os.environ.get("PATH", "")])
+# The onsuccess/onerror handlers run inside snakemake's own process, never in a rule's environment.
+COW_HERE = f'"{sys.executable}" -m cow_pipeline'
 
 # patient_dir: one patient folder run on its own (the Snakefile `cow-pipeline new-patient` writes into a
 # folder sets it to "."). The folder's name is the patient id and its parent plays patients_dir, so every
@@ -26,6 +39,9 @@ if ONE_PATIENT:
 else:
     PATIENTS_DIR = os.path.normpath(config["patients_dir"])
 RESULTS = os.path.normpath(config["results_dir"])
+COHORT = CohortLayout(RESULTS)
+# A patient's paths with the rules' wildcards in them: PATTERN.provenance is results/{patient}/provenance.json
+PATTERN = ResultsLayout.of(RESULTS, "{patient}")
 CASES_PER_JOB = int(config.get("cases_per_job", 10))
 FIELDS_ARG = "" if config.get("store_fields", True) else "--no-fields"
 
@@ -80,18 +96,27 @@ def batch_scenarios(pid, batch):
     return batches_of(pid)[int(batch) - 1]
 
 
+def layout(pid):
+    return ResultsLayout.of(RESULTS, pid)
+
+
+def path_str(path):
+    """A layout path as the string Snakemake matches."""
+    return str(path)
+
+
 def batch_manifests(pid):
     """sim/batch_<k>.json of every simulation job of the patient: written last, when all its cases ran."""
-    return [os.path.join(RESULTS, pid, "sim", f"batch_{k}.json") for k in range(1, len(batches_of(pid)) + 1)]
+    return [path_str(layout(pid).batch_manifest(k)) for k in range(1, len(batches_of(pid)) + 1)]
 
 
 def sim_dirs(pid):
-    return [os.path.join(RESULTS, pid, "sim", sc) for sc in scenarios_of(pid)]
+    return [path_str(layout(pid).scenario_dir(sc)) for sc in scenarios_of(pid)]
 
 
 def checked(pid):
     """The check rule's output: the patient passed its check (and this is its provenance record)."""
-    return os.path.join(RESULTS, pid, "provenance.json")
+    return path_str(layout(pid).provenance)
 
 
 def patient_dir(pid):
@@ -115,43 +140,43 @@ def geometry_input(pid):
 def geometry_source(pid):
     """The network a patient's cases are built from: its vessel table or network.json, or the geometry stage's."""
     if PLANS[pid].network == "segmentation":
-        return os.path.join(RESULTS, pid, "geometry", "network.json")
+        return path_str(layout(pid).geometry_network)
     return str(PLANS[pid].network_file)
 
 
 def qc_image(pid):
     """The geometry stage's QC render, for patients whose network comes from a segmentation."""
-    return [os.path.join(RESULTS, pid, "geometry", "qc.png")] if pid in geometry_patients() else []
-
-
-# What each stage's job removes when it starts: the same patient's outputs of the later stages. Snakemake
-# does not redo a missing intermediate file while the files after it look up to date, so a run killed
-# mid-way must not leave those behind (they were built from what is being redone).
-LATER = {
-    "check": ("geometry", "cases", "sim", "analysis", "report.html", "figures"),
-    "geometry": ("cases", "sim", "analysis", "report.html", "figures"),
-    "cases": ("sim", "analysis", "report.html", "figures"),
-    "simulate": ("analysis", "report.html", "figures"),
-    "analyse": ("report.html", "figures"),
-}
+    return [path_str(layout(pid).geometry_qc)] if pid in geometry_patients() else []
 
 
 def later_outputs(pid, stage):
-    return " ".join(shlex.quote(os.path.join(RESULTS, pid, name)) for name in LATER[stage])
+    """What the stage's job removes when it starts (ResultsLayout.invalidated: the later stages' outputs
+    and status files), for `rm -rf`; a status pattern status/simulate_*.json stays a shell pattern."""
+    def word(path):
+        if "*" in path.name:
+            return f"{shlex.quote(str(path.parent))}/{path.name}"
+        return shlex.quote(str(path))
+
+    return " ".join(word(p) for p in layout(pid).invalidated(stage))
+
+
+def status_inputs(paths):
+    """The --status-inputs words of a job: its input files and folders, shell-quoted."""
+    return " ".join(shlex.quote(str(p)) for p in paths)
 
 
 def patient_targets():
     """Each patient's last file: its report, or for a patient that cannot be planned its (failing) check."""
-    return [os.path.join(RESULTS, pid, "report.html") for pid in RUN] + [checked(pid) for pid in BROKEN]
+    return [path_str(layout(pid).report_html) for pid in RUN] + [checked(pid) for pid in BROKEN]
 
 
 def all_targets():
     """Every patient's report and the cohort report (which pull in everything before them)."""
-    return patient_targets() + [os.path.join(RESULTS, "cohort", "report.html")]
+    return patient_targets() + [path_str(COHORT.report_html)]
 
 
 def geometry_targets():
-    return [os.path.join(RESULTS, pid, "geometry", "network.json") for pid in geometry_patients()]
+    return [path_str(layout(pid).geometry_network) for pid in geometry_patients()]
 
 
 def cohort_patients():

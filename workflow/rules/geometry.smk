@@ -9,15 +9,16 @@ rule geometry:
         seg=lambda wc: geometry_input(wc.patient),
         checked=lambda wc: checked(wc.patient),
     output:
-        network=os.path.join(RESULTS, "{patient}", "geometry", "network.json"),
-        vessels=os.path.join(RESULTS, "{patient}", "geometry", "vessels.csv"),
-        qc=os.path.join(RESULTS, "{patient}", "geometry", "qc.png"),
+        network=path_str(PATTERN.geometry_network),
+        vessels=path_str(PATTERN.geometry_vessels),
+        qc=path_str(PATTERN.geometry_qc),
     conda:
         "../envs/cow_pipeline.yaml"
     log:
-        os.path.join(RESULTS, "{patient}", "logs", "geometry.log"),
+        text=path_str(PATTERN.log("geometry")),
+        status=path_str(PATTERN.status("geometry")),
     benchmark:
-        os.path.join(RESULTS, "{patient}", "benchmarks", "geometry.tsv")
+        path_str(PATTERN.benchmark("geometry"))
     threads: 1
     resources:
         mem_mb=4000,
@@ -27,9 +28,10 @@ rule geometry:
         later=lambda wc: later_outputs(wc.patient, "geometry"),
         out=lambda wc, output: os.path.dirname(output.network),
         patient=lambda wc: os.path.join(patient_dir(wc.patient), "patient.yaml"),
+        inputs=lambda wc, input: status_inputs([input.seg, os.path.join(patient_dir(wc.patient), "patient.yaml")]),
     shell:
         "rm -rf {params.later} && {params.cow} geometry {input.seg} --out {params.out} --patient {params.patient} "
-        "> {log} 2>&1"
+        "--status {log.status} --status-inputs {params.inputs} > {log.text} 2>&1"
 
 
 rule geometry_all:

@@ -2,20 +2,21 @@
 # sim/<scenario>/{waveforms.csv, summary.json, fields.npz, case.json} for each, then sim/batch_<k>.json.
 # The manifest is the job's output and is written last, only when every case of the batch ran: a killed
 # or failed batch leaves no output, and the next run redoes it. The log shows each cycle's change and one
-# line per case.
+# line per case; status/simulate_<k>.json lists each case's outcome.
 
 
 rule simulate:
     input:
-        os.path.join(RESULTS, "{patient}", "cases"),
+        path_str(PATTERN.cases_dir),
     output:
-        os.path.join(RESULTS, "{patient}", "sim", "batch_{batch}.json"),
+        path_str(PATTERN.batch_manifest("{batch}")),
     conda:
         "../envs/cow_pipeline.yaml"
     log:
-        os.path.join(RESULTS, "{patient}", "logs", "simulate_{batch}.log"),
+        text=path_str(PATTERN.log("simulate", "{batch}")),
+        status=path_str(PATTERN.status("simulate", "{batch}")),
     benchmark:
-        os.path.join(RESULTS, "{patient}", "benchmarks", "simulate_{batch}.tsv")
+        path_str(PATTERN.benchmark("simulate", "{batch}"))
     threads: 1
     resources:
         mem_mb=2000,
@@ -23,11 +24,11 @@ rule simulate:
     params:
         cow=COW,
         later=lambda wc: later_outputs(wc.patient, "simulate"),
-        cases=lambda wc, input: " ".join(
-            os.path.join(input[0], f"{sc}.json") for sc in batch_scenarios(wc.patient, wc.batch)
+        cases=lambda wc: status_inputs(
+            layout(wc.patient).case_file(sc) for sc in batch_scenarios(wc.patient, wc.batch)
         ),
-        out=lambda wc: os.path.join(RESULTS, wc.patient, "sim"),
+        out=lambda wc: path_str(layout(wc.patient).sim_dir),
         fields=FIELDS_ARG,
     shell:
         "rm -rf {params.later} && {params.cow} simulate-batch {params.cases} --out-root {params.out} {params.fields} "
-        "--manifest {output} > {log} 2>&1"
+        "--manifest {output} --status {log.status} --status-inputs {params.cases} > {log.text} 2>&1"

@@ -9,6 +9,7 @@ from pathlib import Path
 import pandas as pd
 
 from ..errors import InputError
+from ..layout import AnalysisLayout
 from .atomic import atomic_dir
 
 METRICS_ID_COLUMNS = ("scenario", "sweep", "variant", "vessel", "label", "area_reduction", "x_cm")
@@ -16,14 +17,15 @@ METRICS_ID_COLUMNS = ("scenario", "sweep", "variant", "vessel", "label", "area_r
 
 def write_analysis(out_dir: Path, analysis) -> None:
     with atomic_dir(Path(out_dir)) as tmp:
-        analysis.metrics.to_csv(tmp / "metrics.csv", index=False, float_format="%.6g")
-        analysis.sweep.to_csv(tmp / "sweep.csv", index=False, float_format="%.6g")
+        files = AnalysisLayout(tmp)
+        analysis.metrics.to_csv(files.metrics_csv, index=False, float_format="%.6g")
+        analysis.sweep.to_csv(files.sweep_csv, index=False, float_format="%.6g")
         if getattr(analysis, "territories", None) is not None:
-            analysis.territories.to_csv(tmp / "territories.csv", index=False, float_format="%.6g")
+            analysis.territories.to_csv(files.territories_csv, index=False, float_format="%.6g")
         for scenario, table in analysis.wia.items():
-            (tmp / scenario).mkdir()
-            table.to_csv(tmp / scenario / "wia.csv", index=False, float_format="%.6g")
-            write_csv_rows(tmp / scenario / "wia_series.csv", analysis.wia_series[scenario])
+            files.scenario_dir(scenario).mkdir()
+            table.to_csv(files.wia_csv(scenario), index=False, float_format="%.6g")
+            write_csv_rows(files.wia_series_csv(scenario), analysis.wia_series[scenario])
 
 
 def write_csv_rows(path: Path, table: pd.DataFrame) -> None:

@@ -19,6 +19,7 @@ import numpy as np
 
 from ..case import Case
 from ..errors import InputError
+from ..layout import ResultsLayout
 from ..units import MMHG_DYN_CM2
 from .atomic import atomic_dir
 from .case_json import read_case
@@ -252,7 +253,4 @@ def _check_waveforms_csv(path: Path, *, n_rows: int) -> None:
 
 def find_simulations(patient_results: Path) -> list[Path]:
     """The result folders `sim/<scenario>/` under a patient's results, sorted by name."""
-    sim = Path(patient_results) / "sim"
-    if not sim.is_dir():
-        return []
-    return sorted(d for d in sim.iterdir() if d.is_dir() and not d.name.startswith("."))
+    return ResultsLayout(patient_results).simulations()

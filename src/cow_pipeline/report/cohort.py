@@ -1,11 +1,12 @@
 """The cohort summary: `results/cohort/summary.csv` (one row per patient, scenario and vessel, with the
 metrics) and `results/cohort/report.html` (per-patient overview, metric distributions, links to each
-patient's report by relative path). A patient without results is listed with the reason, not dropped."""
+patient's report by relative path). A patient without results is listed with the reason, not dropped:
+the failed job written last, from the patient's status files (stage_status.py), else what is missing.
+Every path comes from layout.py."""
 
 from __future__ import annotations
 
 import os
-import re
 from pathlib import Path
 
 import pandas as pd
@@ -15,64 +16,44 @@ from ..errors import InputError
 from ..io.analysis_files import read_metrics
 from ..io.atomic import atomic_dir
 from ..io.jsonfile import read_json
+from ..layout import CohortLayout, ResultsLayout
+from ..stage_status import latest_failure, read_statuses
 from . import figures
 from .html import data_uri, render
 
-_FAILURE = re.compile(r"(bad input|numerical failure|error|exception|traceback|killed)", re.IGNORECASE)
-# what the stages print when they fail: the CLI's one paragraph, a batch's failed case, a traceback
-_STAGE_FAILED = re.compile(r"^cow-pipeline [\w-]+: (bad input|numerical failure): |^case \d+/\d+ \S+: FAILED: |"
-                           r"^Traceback \(most recent call last\)")
-_CASE_FAILED = re.compile(r"^case \d+/\d+ (\S+): FAILED: ")
+
+def outdating_failure(layout: ResultsLayout, output: Path) -> str | None:
+    """'<job>.log: reason' of a job that failed after `output` was written (so `output` is out of date),
+    from the status files; None when `output` is missing or no later job failed."""
+    if not output.exists():
+        return None
+    failed = latest_failure(layout, since=output.stat().st_mtime)
+    return failed.describe() if failed else None
 
 
-def _logs(patient_results: Path) -> list[Path]:
-    d = patient_results / "logs"
-    return sorted(d.glob("*.log")) if d.is_dir() else []
-
-
-def latest_failure(patient_results: Path, since: float = 0.0) -> str | None:
-    """The failure logged last by a stage of this patient, in a log written at or after `since` (a file
-    time): 'LOG: message', or None. A failure newer than the analysis means the analysis is out of date."""
-    for log in sorted(_logs(patient_results), key=lambda p: p.stat().st_mtime, reverse=True):
-        if log.stat().st_mtime < since:
-            continue
-        lines = log.read_text(errors="replace").splitlines()
-        for line in lines:
-            if _STAGE_FAILED.search(line):
-                if line.startswith("Traceback"):
-                    line = next((x for x in reversed(lines) if x.strip()), line)
-                return f"{log.name}: {line.strip()[:600]}"
-    return None
-
-
-def failure_reason(patient_results: Path) -> str:
-    """Why a patient has no analysis: the latest failure paragraph in its logs, else what is missing."""
-    if not patient_results.is_dir():
-        return f"no results folder {patient_results.name}/ (the workflow did not run this patient)"
-    latest = latest_failure(patient_results)
-    if latest:
-        return latest
-    for log in _logs(patient_results):
-        text = log.read_text(errors="replace")
-        for line in text.splitlines():
-            if _FAILURE.search(line):
-                return f"{log.name}: {line.strip()[:600]}"
-    if not (patient_results / "sim").is_dir():
-        return "no simulation results (sim/ missing) and no failure in the logs"
+def failure_reason(layout: ResultsLayout) -> str:
+    """Why a patient has no analysis: the failed job written last (status/<job>.json), else what is missing."""
+    if not layout.root.is_dir():
+        return f"no results folder {layout.patient}/ (the workflow did not run this patient)"
+    failed = latest_failure(layout)
+    if failed:
+        return failed.describe()
+    if not layout.sim_dir.is_dir():
+        return "no simulation results (sim/ missing) and no failed job in status/"
     return "analysis/metrics.csv missing (the analyse stage did not run or failed)"
 
 
-def patient_overview(pid: str, patient_results: Path, metrics: pd.DataFrame, out_dir: Path) -> dict:
+def patient_overview(pid: str, layout: ResultsLayout, metrics: pd.DataFrame, out_dir: Path) -> dict:
     scen = list(dict.fromkeys(metrics["scenario"]))
     conv, mass, inflow = 0, 0.0, float("nan")
     for sc in scen:
-        s = patient_results / "sim" / sc / "summary.json"
+        s = layout.scenario_dir(sc) / "summary.json"
         if s.is_file():
             d = read_json(s)
             conv += bool(d.get("converged"))
             mass = max(mass, float(d.get("mass_balance_error", 0.0)))
             inflow = -sum(min(b["q_mean_out_ml_s"], 0.0) for b in d.get("boundaries", {}).values())
-    report = patient_results / "report.html"
+    report = layout.report_html
     return {"patient": pid, "scenarios": len(scen), "vessels": metrics["vessel"].nunique(), "converged": conv,
             "mass_balance": f"{mass:.2g}", "max_stenosis": f"{100 * metrics['area_reduction'].max():.0f}",
             "inflow": f"{inflow:.3g}",
@@ -87,16 +68,15 @@ def build_cohort(results_dir: Path, out_dir: Path, *, patients: list[str] | None
     if not results_dir.is_dir():
         raise InputError("not a folder; accepted: the workflow's results folder (one sub-folder per patient)",
                          source=str(results_dir))
+    cohort = CohortLayout(results_dir)
     if patients is None:
-        patients = sorted(d.name for d in results_dir.iterdir()
-                          if d.is_dir() and not d.name.startswith(".") and d.resolve() != out_dir.resolve()
-                          and d.name != "cohort")
+        patients = cohort.patients(exclude=out_dir)
     tables, overview, missing = [], [], []
     for pid in patients:
-        pres = results_dir / pid
-        mpath = pres / "analysis" / "metrics.csv"
-        later = latest_failure(pres, since=mpath.stat().st_mtime) if mpath.is_file() else None
-        if later or not mpath.is_file():  # a stage that failed after the analysis was written outdates it
+        pres = cohort.patient(pid)
+        mpath = pres.analysis.metrics_csv
+        later = outdating_failure(pres, mpath)
+        if later or not mpath.is_file():  # a job that failed after the analysis was written outdates it
             missing.append({"patient": pid, "reason": later or failure_reason(pres)})
             continue
         try:
@@ -126,19 +106,16 @@ def build_cohort(results_dir: Path, out_dir: Path, *, patients: list[str] | None
     return out_dir, missing
 
 
-def patient_status(pid: str, patient_results: Path) -> str:
+def patient_status(pid: str, layout: ResultsLayout) -> str:
     """One line: cases simulated, cases failed, and where the report is or why there is none."""
-    from ..io.results import find_simulations
-
-    sims = [d for d in find_simulations(patient_results) if (d / "summary.json").is_file()]
-    cases = patient_results / "cases"
+    sims = [d for d in layout.simulations() if (d / "summary.json").is_file()]
+    cases = layout.cases_dir
     since = cases.stat().st_mtime if cases.exists() else 0.0  # batches run from the current cases only
-    failed = sorted({m.group(1) for log in _logs(patient_results)
-                     if log.name.startswith("simulate") and log.stat().st_mtime >= since
-                     for m in map(_CASE_FAILED.match, log.read_text(errors="replace").splitlines()) if m})
-    report = patient_results / "report.html"
+    failed = sorted({name for st in read_statuses(layout) if st.stage == "simulate" and st.mtime >= since
+                     for name in st.failed_cases()})
+    report = layout.report_html
     counts = f"{len(sims)} case(s) simulated, {len(failed)} failed" + (f" ({', '.join(failed)})" if failed else "")
-    later = latest_failure(patient_results, since=report.stat().st_mtime) if report.is_file() else None
+    later = outdating_failure(layout, report)
     if report.is_file() and not later:
         return f"{pid}: {counts}; report {report}"
-    return f"{pid}: FAILED: {later or failure_reason(patient_results)}; {counts}; logs in {patient_results / 'logs'}"
+    return f"{pid}: FAILED: {later or failure_reason(layout)}; {counts}; logs in {layout.logs_dir}"

@@ -8,19 +8,29 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import networkx as nx  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.ticker import MaxNLocator  # noqa: E402
+from ..analysis.metrics import METRIC_UNITS, METRICS
+from ..analysis.wave_intensity import WAVE_NAMES, WAVES
+from ..io.atomic import atomic_path
+from ..physics.boundary import BoundaryContext
+from ..units import MMHG_DYN_CM2
 
-from ..analysis.metrics import METRIC_UNITS, METRICS  # noqa: E402
-from ..analysis.wave_intensity import WAVE_NAMES, WAVES  # noqa: E402
-from ..io.atomic import atomic_path  # noqa: E402
-from ..physics.boundary import BoundaryContext  # noqa: E402
-from ..units import MMHG_DYN_CM2  # noqa: E402
+
+class _Pyplot:
+    """matplotlib.pyplot with the off-screen Agg backend, imported when the first figure is drawn: the
+    commands that draw none (`cow-pipeline --help`, the stages before the report) do not pay its ~0.6 s."""
+
+    def __getattr__(self, name):
+        import matplotlib  # deferred: ~0.6 s with pyplot, needed only to draw
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot  # deferred: as above
+
+        return getattr(matplotlib.pyplot, name)
+
+
+plt = _Pyplot()
 
 DPI = 90
 WAVE_COLOURS = {"FCW": "#c0392b", "FEW": "#2471a3", "BCW": "#e67e22", "BEW": "#17a589"}
@@ -109,6 +119,8 @@ def layered_layout(g, roots) -> dict:
 def network_schematic(case, path: Path, labelled=None) -> Path:
     """The vessel graph: nodes (inlets, outlets, junctions) and vessels labelled with name, length and radius
     (only the vessels in `labelled`, when given: the labels of a large network would cover each other)."""
+    import networkx as nx  # deferred: ~0.2 s, only for the schematic's layout
+
     g = nx.MultiGraph()
     for v in case.network.vessels:
         g.add_edge(v.from_node, v.to_node, key=v.name, vessel=v)
@@ -238,6 +250,8 @@ def wave_intensity_grid(records, wia_series: dict, path: Path, vessels=None) -> 
         ax.set_xlim(-0.02 * period, offsets[-1] + period * 1.02)
         ax.set_ylabel(f"{name} (mid)\ndI/dt² [kW/m²/s²]", fontsize=8)
         ax.tick_params(labelsize=7)
+    from matplotlib.ticker import MaxNLocator  # deferred: matplotlib only to draw
+
     local = [v for v in MaxNLocator(nbins=3, steps=[1, 2, 2.5, 5, 10]).tick_values(0.0, period)
              if -1e-9 <= v <= period * (1 + 1e-9)]
     # the axes share x: these ticks and labels stand on the last row, the others get their grid lines

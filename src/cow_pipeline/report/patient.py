@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import pandas as pd
+import yaml
 
 from .. import anatomy, provenance
 from ..analysis.metrics import METRICS
@@ -27,8 +28,10 @@ from ..analysis.territories import OTHER, TERRITORY_COLUMNS, territory_table, ve
 from ..errors import CowError, InputError
 from ..io.analysis_files import read_metrics
 from ..io.atomic import atomic_dir, atomic_write_text
+from ..io.jsonfile import read_json
 from ..io.patient_network import network_file, read_patient_network
-from ..io.results import find_simulations, read_simulation
+from ..io.results import read_simulation
+from ..layout import ResultsLayout
 from ..patient_folder import plan_patient
 from . import figures
 from .html import data_uri, render, table_html
@@ -65,15 +68,14 @@ MAX_IMPEDANCE_OUTLETS = 6
 def _analysis_tables(patient_results: Path, records, network=None):
     """metrics, the WIA rows, the midpoint WIA series (scenario -> table) and the territory table: from
     analysis/ when present and complete, else computed now."""
-    adir = patient_results / "analysis"
+    adir = ResultsLayout(patient_results).analysis
     scen = [r.scenario for r in records]
-    if (adir / "metrics.csv").is_file() and all((adir / s / f).is_file() for s in scen
-                                                for f in ("wia.csv", "wia_series.csv")):
-        metrics = read_metrics(adir / "metrics.csv")
+    if adir.metrics_csv.is_file() and all(p.is_file() for s in scen for p in (adir.wia_csv(s), adir.wia_series_csv(s))):
+        metrics = read_metrics(adir.metrics_csv)
         if sorted(metrics["scenario"].unique()) == sorted(scen):
-            wia = pd.concat([pd.read_csv(adir / s / "wia.csv") for s in scen], ignore_index=True)
-            return (metrics, wia, {s: pd.read_csv(adir / s / "wia_series.csv") for s in scen},
-                    _territories(adir / "territories.csv", records, network))
+            wia = pd.concat([pd.read_csv(adir.wia_csv(s)) for s in scen], ignore_index=True)
+            return (metrics, wia, {s: pd.read_csv(adir.wia_series_csv(s)) for s in scen},
+                    _territories(adir.territories_csv, records, network))
     a = analyse_patient(records, network)
     return a.metrics, pd.concat(list(a.wia.values()), ignore_index=True), a.wia_series, a.territories
 
@@ -134,7 +136,7 @@ def make_figures(patient_results: Path, records, metrics, wia_series: dict, fig_
     # waveform and wave-intensity figures show the hand-written scenarios; sweeps enter the metric figure
     shown = [r for r in records if "sweep" not in r.case.metadata] or records
     out = []
-    qc = patient_results / "geometry" / "qc.png"
+    qc = ResultsLayout(patient_results).geometry_qc
     if qc.is_file():
         out.append(Figure("qc", "Geometry quality control",
                           "Centerlines over the segmented lumen, coloured by vessel (geometry stage).", qc))
@@ -285,7 +287,7 @@ def _network_json_of(patient_dir: Path | None) -> Path | None:
 def build_patient_report(patient_results: Path, out_file: Path, *, patient_dir: Path | None = None,
                          fig_dir: Path | None = None) -> Path:
     patient_results = Path(patient_results)
-    sims = find_simulations(patient_results)
+    sims = ResultsLayout(patient_results).simulations()
     if not sims:
         raise InputError("no simulation results (sim/<scenario>/ folders); accepted: a patient's results folder "
                          "as written by the workflow", source=str(patient_results))
@@ -327,7 +329,7 @@ GEOMETRY_QC_COLUMNS = {"name": "vessel", "label": "label", "qc_flags": "QC flags
 def _geometry_qc(patient_results: Path, sel: VesselSelection) -> dict | None:
     """The vessels the geometry stage flagged (geometry/vessels.csv `qc_flags`); None without that column.
     A summarised network lists the drawn vessels' flags only (and counts every flag)."""
-    path = patient_results / "geometry" / "vessels.csv"
+    path = ResultsLayout(patient_results).geometry_vessels
     if not path.is_file():
         return None
     table = pd.read_csv(path, dtype={"qc_flags": str}, keep_default_na=False)
@@ -346,13 +348,9 @@ def _geometry_qc(patient_results: Path, sel: VesselSelection) -> dict | None:
 def _provenance_record(patient_results: Path) -> dict | None:
     """The workflow's provenance.json (written by the check stage) for the report: when the patient was
     checked, with which software, the configuration as written and every input with its SHA-256."""
-    path = patient_results / "provenance.json"
+    path = ResultsLayout(patient_results).provenance
     if not path.is_file():
         return None
-    import yaml
-
-    from ..io.jsonfile import read_json
-
     d = read_json(path)
     config = (d.get("configuration") or {}).get("patient.yaml") or {}
     return {"checked_at": d.get("checked_at", "?"), "git_revision": d.get("git_revision", "?"),
@@ -364,17 +362,18 @@ def _provenance_record(patient_results: Path) -> dict | None:
 def _links(patient_results: Path, records, out_file: Path, network_path: Path | None = None) -> list[dict]:
     """The per-vessel tables beside the report, as relative links (the report is one file; the tables stay
     files a reader opens in a spreadsheet): only those that exist."""
-    adir = patient_results / "analysis"
-    items = [(adir / "metrics.csv", "every vessel's metrics, per scenario"),
-             (adir / "territories.csv", "flow per territory, per scenario"),
-             (adir / "sweep.csv", "the metrics against the swept parameter")]
+    layout = ResultsLayout(patient_results)
+    adir = layout.analysis
+    items = [(adir.metrics_csv, "every vessel's metrics, per scenario"),
+             (adir.territories_csv, "flow per territory, per scenario"),
+             (adir.sweep_csv, "the metrics against the swept parameter")]
     for r in records:
-        items += [(adir / r.scenario / "wia.csv", f"{r.scenario}: wave intensity at every probe"),
-                  (adir / r.scenario / "wia_series.csv", f"{r.scenario}: wave-intensity series at every midpoint"),
+        items += [(adir.wia_csv(r.scenario), f"{r.scenario}: wave intensity at every probe"),
+                  (adir.wia_series_csv(r.scenario), f"{r.scenario}: wave-intensity series at every midpoint"),
                   (r.sim_dir / "waveforms.csv", f"{r.scenario}: pressure and flow at every probe")]
-    items += [(patient_results / "geometry" / "vessels.csv", "the geometry stage's vessel table"),
-              (patient_results / "geometry" / "network.json", "the geometry stage's network")]
-    if network_path is not None and network_path.parent != patient_results / "geometry":
+    items += [(layout.geometry_vessels, "the geometry stage's vessel table"),
+              (layout.geometry_network, "the geometry stage's network")]
+    if network_path is not None and network_path.parent != layout.geometry_dir:
         items.append((network_path, "the patient's network (coordinates and territories)"))
     base = Path(out_file).resolve().parent
     return [{"href": Path(os.path.relpath(p.resolve(), base)).as_posix(), "what": what} for p, what in items
