@@ -1,4 +1,4 @@
-"""Lumen surfaces in and out: STL, VTP, VTK, PLY, OBJ (VTK readers).
+"""Lumen surfaces in and out: STL, VTP, VTK, PLY, OBJ (VTK readers), and their arrays as trimesh meshes.
 
 Coordinates inside the package are LPS millimetres. 3D Slicer writes ``SPACE=RAS`` or ``SPACE=LPS``
 in the file header (Slicer >= 4.11 saves LPS); a RAS file is turned to LPS by negating x and y.
@@ -29,7 +29,7 @@ class _ErrorCatcher:
 
 
 def _vtk_silence():
-    import vtk
+    import vtk  # deferred: VTK takes a second to import
 
     out = vtk.vtkStringOutputWindow()
     vtk.vtkOutputWindow.SetInstance(out)
@@ -48,7 +48,7 @@ def header_space(path) -> str | None:
 
 def read_surface(path):
     """Read a surface as vtkPolyData (triangles) in LPS; InputError if empty, truncated or unreadable."""
-    import vtk
+    import vtk  # deferred: VTK takes a second to import
 
     path = Path(path)
     if not path.exists():
@@ -105,14 +105,14 @@ def _check_binary_stl_size(path: Path) -> None:
 
 
 def points_array(poly) -> np.ndarray:
-    from vtk.util.numpy_support import vtk_to_numpy
+    from vtk.util.numpy_support import vtk_to_numpy  # deferred: VTK takes a second to import
 
     return vtk_to_numpy(poly.GetPoints().GetData()).astype(float).copy()
 
 
 def set_points(poly, pts: np.ndarray) -> None:
-    import vtk
-    from vtk.util.numpy_support import numpy_to_vtk
+    import vtk  # deferred: VTK takes a second to import
+    from vtk.util.numpy_support import numpy_to_vtk  # deferred: VTK takes a second to import
 
     p = vtk.vtkPoints()
     p.SetData(numpy_to_vtk(np.ascontiguousarray(pts, dtype=float), deep=True))
@@ -121,16 +121,41 @@ def set_points(poly, pts: np.ndarray) -> None:
 
 
 def triangles_array(poly) -> np.ndarray:
-    from vtk.util.numpy_support import vtk_to_numpy
+    from vtk.util.numpy_support import vtk_to_numpy  # deferred: VTK takes a second to import
 
     conn = vtk_to_numpy(poly.GetPolys().GetConnectivityArray())
     return conn.reshape(-1, 3).astype(np.int64)
 
 
+def to_trimesh(poly):
+    """The triangles of a vtkPolyData as a trimesh.Trimesh, points and faces as they are (no merging,
+    no reordering: process=False), so face i and vertex j are the polydata's cell i and point j."""
+    import trimesh  # deferred: trimesh takes two seconds to import; io.centerlines imports this module
+
+    return trimesh.Trimesh(points_array(poly), triangles_array(poly), process=False)
+
+
+def with_triangles(poly, triangles: np.ndarray):
+    """A new vtkPolyData with a deep copy of poly's points (their data type kept) and the given
+    triangles (m, 3) of point ids: the way back from a face-level change made with trimesh."""
+    import vtk  # deferred: VTK takes a second to import
+    from vtk.util.numpy_support import numpy_to_vtkIdTypeArray  # deferred: VTK takes a second to import
+
+    out = vtk.vtkPolyData()
+    pts = vtk.vtkPoints()
+    pts.SetDataType(poly.GetPoints().GetDataType())  # DeepCopy alone converts into the default float
+    pts.DeepCopy(poly.GetPoints())
+    out.SetPoints(pts)
+    cells = vtk.vtkCellArray()
+    conn = np.ascontiguousarray(np.asarray(triangles, dtype=np.int64).ravel())
+    cells.SetData(3, numpy_to_vtkIdTypeArray(conn, deep=True))
+    out.SetPolys(cells)
+    return out
+
+
 def write_surface(poly, path) -> None:
     """Write STL/VTP/VTK/PLY (atomic). STL headers get SPACE=LPS like 3D Slicer's."""
-    import vtk
-
+    import vtk  # deferred: VTK takes a second to import
 
     path = Path(path)
     suffix = path.suffix.lower()
@@ -156,7 +181,7 @@ def write_surface(poly, path) -> None:
 
 def updated_copy(alg):
     """Run a VTK filter and return a deep copy of its output polydata (so the filter can be freed)."""
-    import vtk
+    import vtk  # deferred: VTK takes a second to import
 
     alg.Update()
     out = vtk.vtkPolyData()
