@@ -36,7 +36,7 @@ def at_resolution(case, dz_cm):
 
 
 def cases():
-    thesis = {c.metadata["scenario"]: c for c in build_cases(ROOT / "data/patients/kang2023_three_daughter/patient.yaml")}
+    thesis = {c.scenario: c for c in build_cases(ROOT / "data/patients/kang2023_three_daughter/patient.yaml")}
     yield "kang2023 three-daughter (dz 1 mm, dt 1.6e-5 s)", thesis["mca_stenosis_00"]
     yield "  the same with structured-tree outlets", thesis["trees_mca_stenosis_00"]
     try:

@@ -26,7 +26,6 @@ from . import provenance
 from .case_files import load_case_any
 from .errors import CowError, InputError, NumericalError
 from .io.atomic import atomic_write_text
-from .io.results import write_results
 from .solver import prepare
 
 MANIFEST_FORMAT = "cow_pipeline.batch/1"
@@ -72,7 +71,7 @@ def run_case(case, out_dir: Path, *, store_fields: bool = True, prepared=None, i
     sim = prepared if prepared is not None else prepare(case)
     sim.case = case  # same physics (physics_key); only the name and metadata differ
     result = sim.run(store_fields=store_fields, on_cycle=progress_printer(case, indent=indent))
-    write_results(Path(out_dir), result, case_dict=case.to_dict())
+    result.write(Path(out_dir))
     return sim, result
 
 

@@ -8,6 +8,9 @@ Case files are JSON (``format: cow_pipeline.case/1``), CGS units with the unit i
      "boundaries": [{"kind": "flow"|"pressure"|"windkessel3"|"resistance", "node": ...}],
      "solver": {...}, "metadata": {...}}
 
+The scenario a case belongs to (the cases stage's `patient.yaml` scenario or sweep name) is the typed
+field `Case.scenario`; case files keep it where they always had it, as `metadata.scenario`.
+
 `Case.validate` checks the topology once: every boundary node (one vessel end) has exactly one
 boundary condition, no junction has one, every node is reached from an inlet, names are unique.
 """
@@ -46,8 +49,13 @@ class Case:
     boundaries: tuple
     blood: Blood = field(default_factory=Blood)
     solver: SolverSettings = field(default_factory=SolverSettings)
-    metadata: dict = field(default_factory=dict)
+    metadata: dict = field(default_factory=dict)  # free-form provenance; the scenario is not in it
     source: str | None = None
+    scenario: str | None = None  # the scenario's name (patient.yaml scenario or sweep); None: a lone case
+
+    def __post_init__(self):
+        if "scenario" in self.metadata:  # a programming error: one place for the scenario
+            raise ValueError("the scenario goes in Case.scenario, not in Case.metadata")
 
     # ---- derived ------------------------------------------------------------------------------
     @property
@@ -73,7 +81,7 @@ class Case:
 
     def with_changes(self, **kw) -> "Case":
         d = dict(name=self.name, network=self.network, boundaries=self.boundaries, blood=self.blood,
-                 solver=self.solver, metadata=self.metadata, source=self.source)
+                 solver=self.solver, metadata=self.metadata, source=self.source, scenario=self.scenario)
         d.update(kw)
         return Case(**d)
 
@@ -159,8 +167,13 @@ class Case:
         bcs = tuple(boundary_from_dict(b, source=source, block=f"boundaries[{i}]")
                     for i, b in enumerate(v["boundaries"]))
         solver = SolverSettings.from_dict(v["solver"] or {}, source=source)
+        metadata = dict(v["metadata"] or {})
+        scenario = metadata.pop("scenario", None)
+        if scenario is not None and not isinstance(scenario, str):
+            raise InputError(f"got {scenario!r}; accepted: the scenario's name, a string", source=source,
+                             field="metadata.scenario")
         case = cls(name=v["name"], network=Network(vessels=tuple(vessels)), boundaries=bcs, blood=blood,
-                   solver=solver, metadata=dict(v["metadata"] or {}), source=source)
+                   solver=solver, metadata=metadata, source=source, scenario=scenario)
         return case.validate()
 
     def to_dict(self) -> dict:
@@ -171,6 +184,16 @@ class Case:
             "vessels": [v.to_dict() for v in self.network.vessels],
             "boundaries": [b.to_dict() for b in self.boundaries],
             "solver": self.solver.to_dict(),
-            "metadata": self.metadata,
+            "metadata": self.metadata_dict(),
         }
+
+    def metadata_dict(self) -> dict:
+        """The `metadata` block of a case file: the metadata with `scenario` where the cases stage writes it
+        (after `patient`, else first), so that a case file reads back to the same case and is written as
+        before the scenario became a field."""
+        if self.scenario is None:
+            return dict(self.metadata)
+        items = list(self.metadata.items())
+        at = next((i + 1 for i, (k, _) in enumerate(items) if k == "patient"), 0)
+        return dict(items[:at] + [("scenario", self.scenario)] + items[at:])
 

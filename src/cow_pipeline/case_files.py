@@ -40,12 +40,12 @@ def _pick_scenario(patient_yaml: Path, rows, scenario):
     cases = build_cases(patient_yaml, vessel_rows=rows)
     if scenario is None:
         if len(cases) > 1:
-            names = ", ".join(c.metadata["scenario"] for c in cases)
+            names = ", ".join(c.scenario for c in cases)
             raise InputError(f"the patient has {len(cases)} scenarios; choose one with --scenario ({names})",
                              source=str(patient_yaml), field="scenarios")
         return cases[0]
     for c in cases:
-        if c.metadata.get("scenario") == scenario:
+        if c.scenario == scenario:
             return c
-    names = ", ".join(c.metadata["scenario"] for c in cases)
+    names = ", ".join(c.scenario for c in cases)
     raise InputError(f"no scenario '{scenario}'; accepted: {names}", source=str(patient_yaml), field="scenarios")

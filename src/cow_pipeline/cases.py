@@ -325,12 +325,13 @@ def build_cases(patient_yaml, *, vessel_rows=None) -> list[Case]:
             raise InputError(f"node '{unknown[0]}' has no outlet to replace", source=src, field=f"{block}.outlets")
         scenario_bcs = tuple(replaced.get(b.node, b) for b in boundaries)
         solver = SolverSettings.from_dict({**base_solver, **(sc["solver"] or {})}, source=src)
-        meta = {"patient": p["patient"], "scenario": sc["name"], "description": sc["description"],
+        meta = {"patient": p["patient"], "description": sc["description"],
                 "patient_description": p["description"], "references": list(p["references"]), "order": i}
         if merged:
             meta["short_vessels"] = [m.to_dict() for m in merged]
         case = Case(name=f"{p['patient']}/{sc['name']}", network=Network(vessels=vessels),
-                    boundaries=scenario_bcs, blood=blood, solver=solver, metadata=meta, source=src)
+                    boundaries=scenario_bcs, blood=blood, solver=solver, metadata=meta, source=src,
+                    scenario=sc["name"])
         cases.append(case.validate())
     if p["max_scenarios"] < 1:
         raise InputError("must be at least 1", source=src, field="max_scenarios")

@@ -24,7 +24,7 @@ from .errors import CowError, InputError
 from .geometry import run_geometry
 from .io.analysis_files import write_analysis
 from .io.atomic import atomic_dir, atomic_write_text
-from .io.results import read_simulation
+from .result import SimulationResult
 from .layout import ResultsLayout
 from .new_patient import new_patient
 from .patient_folder import check_patient, provenance_json
@@ -88,17 +88,17 @@ def cmd_cases(args) -> Done:
     cases = build_cases(Path(args.patient), vessel_rows=rows)
     out = Path(args.out)
     if args.scenario:
-        chosen = [c for c in cases if c.metadata["scenario"] == args.scenario]
+        chosen = [c for c in cases if c.scenario == args.scenario]
         if not chosen:
-            names = ", ".join(c.metadata["scenario"] for c in cases)
+            names = ", ".join(c.scenario for c in cases)
             raise InputError(f"no scenario '{args.scenario}'; accepted: {names}", source=args.patient,
                              field="scenarios")
         atomic_write_text(out, json.dumps(chosen[0].to_dict(), indent=1))
         return Done(f"wrote {out}")
     with atomic_dir(out) as tmp:
         for c in cases:
-            (tmp / f"{c.metadata['scenario']}.json").write_text(json.dumps(c.to_dict(), indent=1))
-    return Done(f"wrote {len(cases)} cases to {out}: {', '.join(c.metadata['scenario'] for c in cases)}")
+            (tmp / f"{c.scenario}.json").write_text(json.dumps(c.to_dict(), indent=1))
+    return Done(f"wrote {len(cases)} cases to {out}: {', '.join(c.scenario for c in cases)}")
 
 
 def cmd_geometry(args) -> Done:
@@ -118,7 +118,7 @@ def cmd_new_patient(args) -> Done:
 
 
 def cmd_analyse(args) -> Done:
-    records = [read_simulation(Path(d)) for d in args.sim_dirs]
+    records = [SimulationResult.read(Path(d)) for d in args.sim_dirs]
     names = [r.scenario for r in records]
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:

@@ -170,7 +170,7 @@ def check_patient(folder) -> PatientPlan:
             if isinstance(inlet, dict) and inlet.get("waveform_csv"):
                 read_waveform_csv(plan.folder / inlet["waveform_csv"], inlet.get("period_s"))
     else:
-        built = [c.metadata["scenario"] for c in build_cases(plan.folder / PATIENT_FILE)]
+        built = [c.scenario for c in build_cases(plan.folder / PATIENT_FILE)]
         if tuple(built) != plan.scenarios:
             raise InputError(f"the cases stage builds the scenarios {', '.join(built)} but the workflow plans "
                              f"{', '.join(plan.scenarios)}; accepted: scenario names as docs/formats.md describes",

@@ -168,12 +168,12 @@ def scaled_wall(wall, factor):
 
 def expand_sweeps(raw_sweeps, cases, *, src, max_scenarios=MAX_SCENARIOS) -> list:
     """The cases of every sweep (each from its base case), validated, in a stable order."""
-    by_name = {c.metadata["scenario"]: c for c in cases}
+    by_name = {c.scenario: c for c in cases}
     planned = []
     for i, raw in enumerate(raw_sweeps):
         block = f"sweeps[{i}]"
         d = parse_block(block, SWEEP_SPEC, raw, source=src)
-        base_name = d["base"] or cases[0].metadata["scenario"]
+        base_name = d["base"] or cases[0].scenario
         if base_name not in by_name:
             raise InputError(f"no scenario {base_name!r} to start from; scenarios: {', '.join(by_name)}", source=src,
                              field=f"{block}.base")
@@ -201,11 +201,12 @@ def expand_sweeps(raw_sweeps, cases, *, src, max_scenarios=MAX_SCENARIOS) -> lis
             for a, k in zip(axes, combo):
                 case = a.apply(case, k)
             params = {a.label: a.steps[k] for a, k in zip(axes, combo)}
-            meta = {**base.metadata, "scenario": name, "sweep": d["name"], "sweep_base": base.metadata["scenario"],
+            meta = {**base.metadata, "sweep": d["name"], "sweep_base": base.scenario,
                     "sweep_values": params,
                     "sweep_axes": [{"label": a.label, "kind": a.kind, "parameter": a.parameter} for a in axes],
                     "description": d["description"] or ", ".join(f"{k} {v:g}" for k, v in params.items())}
-            out.append(case.with_changes(name=f"{base.name.split('/')[0]}/{name}", metadata=meta).validate())
+            out.append(case.with_changes(name=f"{base.name.split('/')[0]}/{name}", scenario=name,
+                                         metadata=meta).validate())
     return out
 
 

@@ -104,7 +104,7 @@ def observed_orders(results):
 def _check(results, label):
     # the grids must sample the same probes at the same times
     for r in results[1:]:
-        assert [(p.vessel, p.x_cm) for p in r.probes] == [(p.vessel, p.x_cm) for p in results[0].probes]
+        assert r.probe_vessel == results[0].probe_vessel and list(r.probe_x_cm) == list(results[0].probe_x_cm)
         np.testing.assert_allclose(r.t_s, results[0].t_s, rtol=0, atol=1e-12)
     orders = observed_orders(results)
     for key, (e, p) in orders.items():

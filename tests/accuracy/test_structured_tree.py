@@ -73,7 +73,7 @@ def test_time_domain_impedance_integrates_to_the_zero_frequency_impedance():
 
 @pytest.fixture(scope="module")
 def tapered():
-    cases = {c.metadata["scenario"]: c for c in build_cases(PATIENT)}
+    cases = {c.scenario: c for c in build_cases(PATIENT)}
     return {name: (cases[name], simulate(cases[name], store_fields=False))
             for name in ("windkessel", "structured_tree", "structured_tree_matched")}
 

@@ -60,7 +60,7 @@ def benchmark_run():
 
 def ours(r, vessel):
     k = r.midpoint(vessel)
-    assert r.probes[k].x_cm == pytest.approx(SITES[vessel][2])
+    assert r.probe_x_cm[k] == pytest.approx(SITES[vessel][2])
     return r.probe_p[k] / KPA_DYN_CM2, r.probe_q[k]
 
 

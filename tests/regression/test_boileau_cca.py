@@ -107,7 +107,7 @@ def _ours(run):
 def test_run_is_periodic_and_sampled_like_the_references(run):
     r, k = run
     assert r.converged, r.history
-    assert r.probes[k].x_cm == pytest.approx(6.3)  # the midpoint of the 12.6 cm artery
+    assert r.probe_x_cm[k] == pytest.approx(6.3)  # the midpoint of the 12.6 cm artery
     assert len(r.t_s) == N and np.allclose(np.diff(r.t_s), DT_S)
     assert r.mass_balance_error < 1e-3
     assert r.probe_q[k].mean() == pytest.approx(6.5, rel=2e-3)  # the inflow's mean

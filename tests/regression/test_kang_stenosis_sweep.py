@@ -18,11 +18,11 @@ from tests.conftest import PATIENTS
 def sweep():
     out = {}
     for case in build_cases(PATIENTS / "kang2023_three_daughter" / "patient.yaml"):
-        if not case.metadata["scenario"].startswith("mca_stenosis_"):
+        if not case.scenario.startswith("mca_stenosis_"):
             continue  # the patient's compliance sweep (thesis 6.6) is not part of this test
         r = prepare(case).run(store_fields=False)
         assert r.converged, case.name
-        s = int(case.metadata["scenario"].split("_")[-1])
+        s = int(case.scenario.split("_")[-1])
         out[s] = {v: (r.probe_p[r.midpoint(v)].mean(), r.probe_q[r.midpoint(v)].mean())
                   for v in ("ICA", "MCA", "ACA", "PComm")}
     return out

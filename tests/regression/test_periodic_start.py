@@ -26,7 +26,7 @@ PATIENTS = ROOT / "data" / "patients"
 
 
 def patient_case(patient, scenario):
-    return next(c for c in build_cases(PATIENTS / patient / "patient.yaml") if c.metadata["scenario"] == scenario)
+    return next(c for c in build_cases(PATIENTS / patient / "patient.yaml") if c.scenario == scenario)
 
 
 def at_1mm(case):
@@ -77,7 +77,7 @@ def test_steady_inflow_starts_at_the_steady_state():
         probe_sampling="store", min_cycles=2, max_cycles=2, slow_mode_correction=False))
     r = simulate(case, store_fields=False)
     p = r.probe_p / 1333.22
-    x = [pr.x_cm for pr in r.probes]
+    x = list(r.probe_x_cm)
     first, last = x.index(0.0), x.index(100.0)
     near_0, near_100 = x.index(10.0), x.index(90.0)
     print(f"change over a cycle {r.history[0][0]:.2e} mmHg; drop {p[first, 0] - p[last, 0]:.2f} mmHg; "

@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from cow_pipeline.io.results import read_simulation
+from cow_pipeline.result import SimulationResult
 
 from .conftest import PATIENT, SCENARIOS
 
@@ -37,10 +37,10 @@ def test_stenosis_pressure_drop_is_the_young_tsai_loss(results_root):
     """With static-pressure junctions (this patient), the ICA-end to MCA-inlet pressure difference is the
     lesion's loss at every step; its cycle mean is the mean of (6.1) over the MCA inlet flow (the
     inertance term averages to zero over a period)."""
-    rec = read_simulation(results_root / PATIENT.name / "sim" / "mca_stenosis_90")
+    rec = SimulationResult.read(results_root / PATIENT.name / "sim" / "mca_stenosis_90")
     mca = rec.case.network.vessel("MCA")
     s = mca.stenoses[0]
-    q = rec.q_ml_s[rec.probes_of("MCA")[0]]
+    q = rec.probe_q[rec.probes_of("MCA")[0]]
     rp, ls = mca.r_proximal_cm, s.length_fraction * mca.length_cm
     ap = math.pi * rp**2
     ratio = 1.0 / (1.0 - s.area_reduction)
@@ -56,7 +56,7 @@ def test_stenosis_pressure_drop_is_the_young_tsai_loss(results_root):
 
 
 def test_wia_table_has_every_probe_and_wave(results_root):
-    rec = read_simulation(results_root / PATIENT.name / "sim" / "mca_stenosis_00")
+    rec = SimulationResult.read(results_root / PATIENT.name / "sim" / "mca_stenosis_00")
     w = pd.read_csv(results_root / PATIENT.name / "analysis" / "mca_stenosis_00" / "wia.csv")
     assert len(w) == 4 * len(rec.probe_vessel)
     assert set(w["wave"]) == {"FCW", "FEW", "BCW", "BEW"}
@@ -73,7 +73,7 @@ def test_wia_series_is_the_net_intensity_of_the_probe_data(results_root):
     the probe's own p, q and A; forward waves are >= 0, backward ones <= 0; each wave's energy (the
     integral over the cycle) is wia.csv's; and the peaks are no larger than wia.csv's and reach them within
     the averaging."""
-    rec = read_simulation(results_root / PATIENT.name / "sim" / "mca_stenosis_00")
+    rec = SimulationResult.read(results_root / PATIENT.name / "sim" / "mca_stenosis_00")
     series = pd.read_csv(results_root / PATIENT.name / "analysis" / "mca_stenosis_00" / "wia_series.csv")
     peaks = pd.read_csv(results_root / PATIENT.name / "analysis" / "mca_stenosis_00" / "wia.csv")
     assert set(series["vessel"]) == {"ICA", "MCA", "ACA"}
@@ -82,7 +82,7 @@ def test_wia_series_is_the_net_intensity_of_the_probe_data(results_root):
     dt = rec.sample_dt_s
     for name, g in series.groupby("vessel"):
         k = rec.midpoint(name)
-        p, u = rec.p_dyn_cm2[k], rec.q_ml_s[k] / rec.a_cm2[k]
+        p, u = rec.probe_p[k], rec.probe_q[k] / rec.probe_a[k]
         net = np.diff(p) * np.diff(u) / dt**2 * 1e-3  # W/m^2/s^2, one per interval
         assert 1 < len(g) <= 2000 < net.size  # blocks of intervals
         block = int(round((g["t_s"].iloc[1] - g["t_s"].iloc[0]) / dt))

@@ -146,9 +146,9 @@ def test_report_links_the_per_vessel_tables(large):
 
 
 def test_network_map_falls_back_to_node_coordinates_then_to_the_schematic(large):
-    from cow_pipeline.io.results import read_simulation
+    from cow_pipeline.result import SimulationResult
 
-    case = read_simulation(large / "sim" / "baseline").case
+    case = SimulationResult.read(large / "sim" / "baseline").case
     net = synthetic_network(DEPTH)
     lines, source = vessel_polylines(case, net)
     assert source == "centerlines"

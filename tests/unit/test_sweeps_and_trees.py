@@ -35,11 +35,11 @@ def patient_copy(tmp_path, src=THREE, edit=None) -> Path:
 
 def test_thesis_compliance_sweep_expands_to_the_product():
     cases = build_cases(THREE / "patient.yaml")
-    names = [c.metadata["scenario"] for c in cases]
+    names = [c.scenario for c in cases]
     sweep = [n for n in names if n.startswith("csens_")]
     expected = [f"csens_MCA-ar{a}_Cx{f}" for a in ("0", "0.25", "0.5", "0.75", "0.9") for f in ("0.8", "1.2")]
     assert sweep == expected
-    by = {c.metadata["scenario"]: c for c in cases}
+    by = {c.scenario: c for c in cases}
     base = by["mca_stenosis_00"]
     c = by["csens_MCA-ar0.75_Cx1.2"]
     # every outlet compliance x 1.2, resistances untouched; the MCA lesion as the hand-written 75 % one
@@ -56,10 +56,10 @@ def test_scenario_order_puts_the_control_first():
     equals in patient.yaml (not by name: the tapered vessel's trees sort before its Windkessel), sweeps
     after the hand-written scenarios."""
     tapered = sorted(build_cases(TAPERED / "patient.yaml"), key=scenario_order)
-    written = [c.metadata["scenario"] for c in build_cases(TAPERED / "patient.yaml")]
-    assert [c.metadata["scenario"] for c in tapered] == written
+    written = [c.scenario for c in build_cases(TAPERED / "patient.yaml")]
+    assert [c.scenario for c in tapered] == written
     assert written[0] == "windkessel" and sorted(written)[0] != "windkessel"
-    three = [c.metadata["scenario"] for c in sorted(reversed(build_cases(THREE / "patient.yaml")), key=scenario_order)]
+    three = [c.scenario for c in sorted(reversed(build_cases(THREE / "patient.yaml")), key=scenario_order)]
     assert three[0] == "mca_stenosis_00"
     first_sweep = min(i for i, n in enumerate(three) if n.startswith("csens_"))
     assert all(not n.startswith("csens_") for n in three[:first_sweep])
@@ -74,10 +74,10 @@ def test_lists_and_products_of_several_sweeps(tmp_path):
                                       {"stenosis": {"vessel": "MCA", "area_reduction": 0.5}, "parameter": "length_fraction",
                                        "values": [0.1, 0.2, 0.3], "label": "Ls"}]}]
     cases = build_cases(patient_copy(tmp_path, edit=edit))
-    names = [c.metadata["scenario"] for c in cases if "sweep" in c.metadata]
+    names = [c.scenario for c in cases if "sweep" in c.metadata]
     assert names == ["stiff_stiffnessx0.5", "stiff_stiffnessx2"] + [
         f"tree_R2_dyn_s_cm5x{f}_Ls{ls}" for f in ("0.9", "1.1") for ls in ("0.1", "0.2", "0.3")]
-    by = {c.metadata["scenario"]: c for c in cases}
+    by = {c.scenario: c for c in cases}
     v0, v1 = by["mca_stenosis_00"].network.vessel("ICA"), by["stiff_stiffnessx2"].network.vessel("ICA")
     r = v0.r_proximal_cm
     assert v1.wall.f_dyn_cm2(r) == pytest.approx(2 * v0.wall.f_dyn_cm2(r), rel=1e-12)

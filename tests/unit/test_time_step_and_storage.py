@@ -21,8 +21,7 @@ def test_a_step_of_096_ms_is_kept_with_1_ms_storage():
     assert np.allclose(np.diff(r.field_t_s), 1e-3) and len(r.field_t_s) == 1000
     # stored fields = the every-step probe series interpolated linearly to the stored times
     k = r.probe_index("V", 0.0)
-    node = r.probes[k].index
-    assert r.probes[k].weight == 0.0
+    node = int(np.flatnonzero((r.node_vessel == 0) & (r.node_x_cm == 0.0))[0])  # the probe sits on this node
     np.testing.assert_allclose(r.field_A[:, node], np.interp(r.field_t_s, r.t_s, r.probe_a[k]), rtol=1e-12)
     np.testing.assert_allclose(r.field_Q[:, node], np.interp(r.field_t_s, r.t_s, r.probe_q[k]), rtol=1e-12,
                                atol=1e-12)

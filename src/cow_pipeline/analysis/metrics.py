@@ -1,5 +1,6 @@
-"""Haemodynamic metrics of one simulated scenario, per vessel (measured at the vessel's midpoint probe
-over the last, periodic cycle), and the pressure drop across each stenosis.
+"""Haemodynamic metrics, their definitions and their formulas over one probe's series (the vessel's
+midpoint probe over the last, periodic cycle); one scenario's table of them is analysis/scenario.py's.
+summary.json's per-vessel numbers are `midpoint_statistics`, so that they are computed here only.
 
 Definitions (q(t) the flow, T the period; q_d = q sign(mean q), the flow in the direction it mostly
 goes, so a collateral that runs against the drawn direction of its vessel is measured the same way):
@@ -25,7 +26,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..io.results import SimulationRecord
 from ..units import MMHG_DYN_CM2
 
 
@@ -54,6 +54,12 @@ METRICS = (
 METRIC_UNITS = {m.name: m.unit for m in METRICS}
 
 
+def flow_range(q_ml_s) -> dict:
+    """Mean, maximum and minimum of a flow series [ml/s] (signed, in the vessel's direction)."""
+    q = np.asarray(q_ml_s, dtype=float)
+    return {"q_mean_ml_s": float(q.mean()), "q_max_ml_s": float(q.max()), "q_min_ml_s": float(q.min())}
+
+
 def flow_metrics(t_s, q_ml_s, *, total_inflow_ml_s: float | None = None) -> dict:
     """Flow metrics of one periodic series sampled uniformly over one period (t_s from 0, step dt)."""
     q = np.asarray(q_ml_s, dtype=float)
@@ -64,7 +70,7 @@ def flow_metrics(t_s, q_ml_s, *, total_inflow_ml_s: float | None = None) -> dict
     rev = qd < 0
     span = float(qd.max() - qd.min())
     return {
-        "q_mean_ml_s": qm, "q_max_ml_s": float(q.max()), "q_min_ml_s": float(q.min()),
+        **flow_range(q),
         "pulsatility_index": span / abs(qm) if qm != 0 else float("nan"),
         "resistance_index": span / float(qd.max()) if qd.max() > 0 else float("nan"),
         "flow_share": qm / total_inflow_ml_s if total_inflow_ml_s else float("nan"),
@@ -78,83 +84,7 @@ def pressure_metrics(p_dyn_cm2) -> dict:
     return {"p_mean_mmHg": float(p.mean()), "p_sys_mmHg": float(p.max()), "p_dia_mmHg": float(p.min())}
 
 
-def total_inflow_ml_s(rec: SimulationRecord) -> float:
-    """Total mean inflow at the network's boundaries (summary.json: outflow positive, inflow negative)."""
-    return float(-sum(min(b["q_mean_out_ml_s"], 0.0) for b in rec.summary.get("boundaries", {}).values()))
-
-
-def stenosis_drop(rec: SimulationRecord, vessel_name: str) -> tuple[float, float]:
-    """(proximal, distal) mean pressure [mmHg] across the first stenosis of the vessel with a lesion."""
-    net = rec.case.network
-    v = net.vessel(vessel_name)
-    s = next(s for s in v.stenoses if s.area_reduction > 0)
-
-    def mean_p(k):
-        return float(rec.p_dyn_cm2[k].mean()) / MMHG_DYN_CM2
-
-    ks = rec.probes_of(vessel_name)
-    if s.at == "interior":
-        xs = s.position_fraction * v.length_cm
-        up = [k for k in ks if rec.probe_x_cm[k] < xs]
-        down = [k for k in ks if rec.probe_x_cm[k] > xs]
-        return mean_p(up[-1]), mean_p(down[0])
-    if s.at == "outlet":
-        b = rec.summary["boundaries"].get(v.to_node)
-        return mean_p(ks[-1]), float(b["p_mean_mmHg"]) if b else float("nan")
-    # inlet: the lesion is on the junction at the vessel's from-node
-    node = v.from_node
-    feeders = []
-    for i, w in enumerate(net.vessels):
-        if w.name == vessel_name:
-            continue
-        if w.to_node == node:
-            k = rec.probes_of(w.name)[-1]
-            feeders.append((float(rec.q_ml_s[k].mean()), k))
-        elif w.from_node == node:
-            k = rec.probes_of(w.name)[0]
-            feeders.append((-float(rec.q_ml_s[k].mean()), k))
-    if not feeders:  # a lesion at an inlet boundary is refused by Case.validate; nothing to compare with
-        return float("nan"), mean_p(ks[0])
-    return mean_p(max(feeders)[1]), mean_p(ks[0])
-
-
-def area_reduction(rec: SimulationRecord) -> float:
-    """The largest stenosis area reduction in the case (0 for a case without lesions)."""
-    return max((s.area_reduction for v in rec.case.network.vessels for s in v.stenoses), default=0.0)
-
-
-def sweep_variant(rec: SimulationRecord) -> tuple[str, str]:
-    """(sweep name, the values of its axes other than a stenosis area reduction, e.g. 'C=1.2'); ('', '')
-    for a hand-written scenario. Scenarios of one variant differ only in area reduction."""
-    meta = rec.case.metadata
-    if "sweep" not in meta:
-        return "", ""
-    values = meta.get("sweep_values", {})
-    others = [f"{a['label']}={values[a['label']]:g}" for a in meta.get("sweep_axes", [])
-              if not (a["kind"] == "stenosis" and a["parameter"] == "area_reduction")]
-    return str(meta["sweep"]), ";".join(others)
-
-
-def scenario_metrics(rec: SimulationRecord) -> list[dict]:
-    """One row per vessel: scenario, sweep, variant, the outlet models, vessel, label, the area reduction, x of
-    the probe, METRICS."""
-    total = total_inflow_ml_s(rec)
-    sweep, variant = sweep_variant(rec)
-    outlets = "+".join(sorted({b.kind for b in rec.case.boundaries if b.role == "impedance"}))
-    rows = []
-    for v in rec.case.network.vessels:
-        k = rec.midpoint(v.name)
-        row = {"scenario": rec.scenario, "sweep": sweep, "variant": variant, "outlets": outlets, "vessel": v.name,
-               "label": v.label,
-               "area_reduction": area_reduction(rec), "x_cm": float(rec.probe_x_cm[k])}
-        row.update(pressure_metrics(rec.p_dyn_cm2[k]))
-        row.update(flow_metrics(rec.t_s, rec.q_ml_s[k], total_inflow_ml_s=total))
-        if any(s.area_reduction > 0 for s in v.stenoses):
-            prox, dist = stenosis_drop(rec, v.name)
-            row["stenosis_dp_mmHg"] = prox - dist
-            row["stenosis_pressure_ratio"] = dist / prox if prox else float("nan")
-        else:
-            row["stenosis_dp_mmHg"] = float("nan")
-            row["stenosis_pressure_ratio"] = float("nan")
-        rows.append(row)
-    return rows
+def midpoint_statistics(p_dyn_cm2, q_ml_s) -> dict:
+    """summary.json's numbers of a vessel (`vessels`), from its midpoint probe's pressure [dyn/cm^2] and
+    flow [ml/s] series: p_mean, p_sys, p_dia [mmHg] and q_mean, q_max, q_min [ml/s], as in metrics.csv."""
+    return {**pressure_metrics(p_dyn_cm2), **flow_range(q_ml_s)}

@@ -1,6 +1,6 @@
-"""The tidy tables of a patient's analysis, built from result records only (no solver, no plotting).
+"""The tidy tables of a patient's analysis, built from results only (SimulationResult; no solver, no plotting).
 
-* `metrics`: one row per scenario and vessel, a column per metric (analysis/metrics.py, METRICS).
+* `metrics`: one row per scenario and vessel, a column per metric (analysis/scenario.py, METRICS).
 * `wia[scenario]`: one row per vessel, probe position and wave (FCW, FEW, BCW, BEW): peak dI [W/m^2],
   peak dI/dt^2 [W/m^2/s^2], time of the peak, energy [J/m^2/s^2], and the two wave speeds at that probe.
 * `sweep`: one row per scenario, vessel and metric: the metric against the swept area reduction (per
@@ -22,8 +22,8 @@ import pandas as pd
 
 from ..case import Case
 from ..io.patient_network import read_patient_network, results_folder_of
-from ..io.results import SimulationRecord
-from .metrics import METRICS, scenario_metrics
+from .metrics import METRICS
+from .scenario import scenario_metrics
 from .territories import territory_table, vessel_territories
 from .wave_intensity import WAVES, site_wave_intensity, wave_summary
 
@@ -59,20 +59,20 @@ def position_name(x_cm: float, length_cm: float) -> str:
     return f"x={x_cm:g}cm"
 
 
-def record_wave_intensity(rec: SimulationRecord, probe: int):
+def record_wave_intensity(rec, probe: int):
     """Separated wave intensity at one probe of a record."""
     v = rec.case.network.vessel(rec.probe_vessel[probe])
-    return site_wave_intensity(v, float(rec.probe_x_cm[probe]), rec.p_dyn_cm2[probe], rec.q_ml_s[probe],
-                               rec.a_cm2[probe], rec.case.blood.density_g_cm3, rec.sample_dt_s)
+    return site_wave_intensity(v, float(rec.probe_x_cm[probe]), rec.probe_p[probe], rec.probe_q[probe],
+                               rec.probe_a[probe], rec.case.blood.density_g_cm3, rec.sample_dt_s)
 
 
-def site_intensities(rec: SimulationRecord) -> dict:
+def site_intensities(rec) -> dict:
     """Separated wave intensity at every probe of a record (probe index -> WaveIntensity), computed once for
     both WIA tables."""
     return {k: record_wave_intensity(rec, k) for v in rec.case.network.vessels for k in rec.probes_of(v.name)}
 
 
-def wia_table(rec: SimulationRecord, sites: dict) -> pd.DataFrame:
+def wia_table(rec, sites: dict) -> pd.DataFrame:
     rows = []
     for v in rec.case.network.vessels:
         for k in rec.probes_of(v.name):
@@ -86,7 +86,7 @@ def wia_table(rec: SimulationRecord, sites: dict) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def wia_series(rec: SimulationRecord, sites: dict) -> pd.DataFrame:
+def wia_series(rec, sites: dict) -> pd.DataFrame:
     """dI/dt^2 of each wave at every vessel's midpoint probe, one row per sampling interval; where a site
     has more than SERIES_MAX_ROWS_PER_SITE intervals, one row per block of k of them with their mean
     (t_s the block's mean time), so that each wave's energy, the integral of dI/dt^2, stays that of
@@ -109,15 +109,33 @@ def wia_series(rec: SimulationRecord, sites: dict) -> pd.DataFrame:
     return pd.concat(parts, ignore_index=True)
 
 
+def control_scenario(metrics: pd.DataFrame) -> str:
+    """The control scenario of a metrics table: the hand-written scenario (no sweep) with the least area
+    reduction, the first of equals in the table's order (scenario_order); among all scenarios if none is
+    hand-written."""
+    plain = metrics[metrics["sweep"].fillna("") == ""]
+    pool = plain if len(plain) else metrics
+    return str(pool.sort_values("area_reduction", kind="stable")["scenario"].iloc[0])
+
+
+def flow_change_vs_control(metrics: pd.DataFrame) -> tuple[pd.DataFrame, str]:
+    """Per scenario and vessel (the rows of `metrics`): the mean pressure and flow, and the change of the
+    mean flow against the control scenario's in percent, 100 (q - q_control) / |q_control| (NaN where the
+    control's flow is 0, and in the control itself); and the control's name. The report's at-a-glance table."""
+    control = control_scenario(metrics)
+    q0 = metrics["vessel"].map(metrics[metrics["scenario"] == control].set_index("vessel")["q_mean_ml_s"])
+    q = metrics["q_mean_ml_s"]
+    change = [100 * (qi - q0i) / abs(q0i) if q0i and sc != control else float("nan")
+              for qi, q0i, sc in zip(q, q0, metrics["scenario"])]
+    out = metrics[["scenario", "vessel", "area_reduction", "p_mean_mmHg", "q_mean_ml_s"]].copy()
+    out["q_change_vs_control_percent"] = change
+    return out, control
+
+
 def sweep_table(metrics: pd.DataFrame) -> pd.DataFrame:
     long = metrics.melt(id_vars=["scenario", "sweep", "variant", "outlets", "vessel", "label", "area_reduction"],
                         value_vars=list(SWEEP_METRICS), var_name="metric", value_name="value")
-    # the control: the least area reduction among the hand-written scenarios (all, if there are none)
-    plain = long[long["sweep"].fillna("") == ""]
-    pool = plain if len(plain) else long
-    control = pool["area_reduction"].min()
-    ref = (pool[pool["area_reduction"] == control].drop_duplicates(["vessel", "metric"])
-           .set_index(["vessel", "metric"])["value"])
+    ref = long[long["scenario"] == control_scenario(metrics)].set_index(["vessel", "metric"])["value"]
     base = long.set_index(["vessel", "metric"]).index.map(ref)
     long["control_value"] = np.asarray(base, dtype=float)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -126,7 +144,7 @@ def sweep_table(metrics: pd.DataFrame) -> pd.DataFrame:
         drop=True)
 
 
-def analyse_patient(records: list[SimulationRecord], network: dict | None = None) -> PatientAnalysis:
+def analyse_patient(records, network: dict | None = None) -> PatientAnalysis:
     """`network`: the patient's network.json (for its vessels' `territory`); default: the geometry stage's
     beside the results (io/patient_network.py), else the territories follow the vessels' labels."""
     records = sorted(records, key=lambda r: scenario_order(r.case))
@@ -143,5 +161,6 @@ def analyse_patient(records: list[SimulationRecord], network: dict | None = None
                                                   for r in records], ignore_index=True))
 
 
-__all__ = ["PatientAnalysis", "analyse_patient", "scenario_order", "site_intensities", "wia_table", "wia_series",
-           "sweep_table", "record_wave_intensity", "WAVES", "territory_table"]
+__all__ = ["PatientAnalysis", "analyse_patient", "scenario_order", "control_scenario", "flow_change_vs_control",
+           "site_intensities", "wia_table", "wia_series", "sweep_table", "record_wave_intensity", "WAVES",
+           "territory_table"]

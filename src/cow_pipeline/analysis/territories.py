@@ -10,7 +10,7 @@ of the vessel that ends at it; outlets of vessels without a territory are counte
 shares of all rows add up to the outlets' share of the inflow, 1 minus the mass-balance error.
 
 For one scenario, with Q_in the total mean inflow (the sum of the mean inflow at every boundary where
-blood enters, metrics.total_inflow_ml_s) and q_k the mean outflow at outlet k (summary.json boundaries):
+blood enters, scenario.total_inflow_ml_s) and q_k the mean outflow at outlet k (summary.json boundaries):
 
     q_T = sum_{k in T} q_k,   share_T = q_T / Q_in,   p_T = sum_{k in T} q_k p_k / q_T
 
@@ -26,8 +26,8 @@ import numpy as np
 import pandas as pd
 
 from .. import anatomy
-from ..io.results import SimulationRecord
-from .metrics import total_inflow_ml_s
+from ..units import MMHG_DYN_CM2
+from .scenario import total_inflow_ml_s
 
 #: the row of outlets whose vessel has no territory (a circle vessel such as a cut PComm, an unlabelled one)
 OTHER = "other"
@@ -80,7 +80,7 @@ def territory_flows(outlets: Iterable[Outlet], total_inflow_ml_s: float, *,
     return pd.DataFrame(rows)
 
 
-def record_outlets(rec: SimulationRecord, territories: Mapping[str, str | None]) -> list[Outlet]:
+def record_outlets(rec, territories: Mapping[str, str | None]) -> list[Outlet]:
     """The outlets of one simulation (every boundary but a prescribed-flow inlet) with their territory
     (the vessel ending there) and mean outflow and pressure from summary.json."""
     inlets = {b.node for b in rec.case.inlets}
@@ -89,15 +89,15 @@ def record_outlets(rec: SimulationRecord, territories: Mapping[str, str | None])
         ends[v.to_node] = v.name
         ends.setdefault(v.from_node, v.name)
     out = []
-    for node, b in rec.summary.get("boundaries", {}).items():
+    for node, q in rec.boundary_mean_flow.items():
         if node in inlets:
             continue
-        out.append(Outlet(territories.get(ends.get(node, "")), float(b["q_mean_out_ml_s"]),
-                          float(b.get("p_mean_mmHg", float("nan")))))
+        out.append(Outlet(territories.get(ends.get(node, "")), float(q),
+                          float(rec.boundary_mean_pressure.get(node, float("nan"))) / MMHG_DYN_CM2))
     return out
 
 
-def territory_table(rec: SimulationRecord, territories: Mapping[str, str | None]) -> pd.DataFrame:
+def territory_table(rec, territories: Mapping[str, str | None]) -> pd.DataFrame:
     """territory_flows of one scenario with its name and the number of vessels of each territory (OTHER:
     the vessels without one, e.g. the circle's own)."""
     own = [territories.get(v.name) or OTHER for v in rec.case.network.vessels]

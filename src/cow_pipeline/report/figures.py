@@ -1,7 +1,7 @@
 """Every figure of the reports (the one plotting module): matplotlib, off-screen, PNG.
 
-Each function draws from result records (io/results.py) and analysis tables (analysis/), writes one
-PNG and returns its path. Axes carry units; legends name the scenarios.
+Each function draws from results (result.py) and analysis tables (analysis/), computing nothing itself,
+writes one PNG and returns its path. Axes carry units; legends name the scenarios.
 """
 
 from __future__ import annotations
@@ -13,7 +13,6 @@ import numpy as np
 from ..analysis.metrics import METRIC_UNITS, METRICS
 from ..analysis.wave_intensity import WAVE_NAMES, WAVES
 from ..io.atomic import atomic_path
-from ..physics.boundary import BoundaryContext
 from ..units import MMHG_DYN_CM2
 
 
@@ -172,8 +171,8 @@ def pressure_flow_positions(rec, path: Path, vessels=None) -> Path:
         L = rec.case.network.vessel(name).length_cm
         for frac, label in POSITIONS:
             k = rec.nearest_probe(name, frac * L)
-            axes[i, 0].plot(t, rec.p_dyn_cm2[k, ::st] / MMHG_DYN_CM2, label=label)
-            axes[i, 1].plot(t, rec.q_ml_s[k, ::st], label=label)
+            axes[i, 0].plot(t, rec.probe_p[k, ::st] / MMHG_DYN_CM2, label=label)
+            axes[i, 1].plot(t, rec.probe_q[k, ::st], label=label)
         axes[i, 0].set_ylabel(f"{name}\np [mmHg]")
         axes[i, 1].set_ylabel(f"q [ml/s]\n(L = {L:.1f} cm)")
         for ax in axes[i]:
@@ -202,9 +201,9 @@ def scenario_overlays(records, path: Path, vessels=None) -> Path:
         st = _store_stride(rec)
         for i, name in enumerate(vessels):
             k = rec.midpoint(name)
-            axes[i, 0].plot(rec.t_s[::st], rec.p_dyn_cm2[k, ::st] / MMHG_DYN_CM2, color=colours[rec.scenario],
+            axes[i, 0].plot(rec.t_s[::st], rec.probe_p[k, ::st] / MMHG_DYN_CM2, color=colours[rec.scenario],
                             label=rec.scenario)
-            axes[i, 1].plot(rec.t_s[::st], rec.q_ml_s[k, ::st], color=colours[rec.scenario], label=rec.scenario)
+            axes[i, 1].plot(rec.t_s[::st], rec.probe_q[k, ::st], color=colours[rec.scenario], label=rec.scenario)
     for i, name in enumerate(vessels):
         axes[i, 0].set_ylabel(f"{name} (mid)\np [mmHg]")
         axes[i, 1].set_ylabel("q [ml/s]")
@@ -274,33 +273,21 @@ def wave_intensity_grid(records, wia_series: dict, path: Path, vessels=None) -> 
     return _save(fig, path)
 
 
-def outlet_impedance(records, path: Path, n_harmonics: int = 20, nodes=None) -> Path:
-    """Modulus and phase of every distinct outlet's input impedance at the period's harmonics (thesis
-    figure 3.4); for a structured tree the tree's own Z (solid) and the fit the solver uses (dashed).
-    `nodes`: the outlets drawn (default: all)."""
+def outlet_impedance(impedances, path: Path, *, label_scenarios: bool = False) -> Path:
+    """Modulus and phase of outlet input impedances at the period's harmonics (thesis figure 3.4), as
+    analysis/impedance.py's `outlet_impedances` computes them; for a structured tree the tree's own Z
+    (solid) and the fit the solver uses (dashed). `label_scenarios`: name each outlet's scenario."""
     fig, (am, ap) = plt.subplots(1, 2, figsize=(11, 4.2))
-    seen = set()
-    for rec in records:
-        case = rec.case
-        ctx = BoundaryContext(rho_g_cm3=case.blood.density_g_cm3, mu_g_cm_s=case.blood.viscosity_g_cm_s,
-                              period_s=case.period_s)
-        w = 2 * np.pi * np.arange(0, n_harmonics + 1) / case.period_s
-        f_hz = w / (2 * np.pi)
-        for b in case.boundaries:
-            if b.role != "impedance" or b in seen or (nodes is not None and b.node not in nodes):
-                continue
-            seen.add(b)
-            label = f"{b.kind} at {b.node}" + (f" ({rec.scenario})" if len(records) > 1 else "")
-            Z = np.array([b.impedance(x, ctx) for x in w])
-            if b.kind == "structured_tree":
-                Ze = b.exact_impedance(w, ctx)
-                (line,) = am.plot(f_hz, np.abs(Ze), "o-", ms=3, label=f"{label}: tree")
-                ap.plot(f_hz, np.angle(Ze), "o-", ms=3, color=line.get_color())
-                am.plot(f_hz, np.abs(Z), "--", color=line.get_color(), label=f"{label}: fit used by the solver")
-                ap.plot(f_hz, np.angle(Z), "--", color=line.get_color())
-            else:
-                (line,) = am.plot(f_hz, np.abs(Z), "s-", ms=3, label=label)
-                ap.plot(f_hz, np.angle(Z), "s-", ms=3, color=line.get_color())
+    for z in impedances:
+        label = f"{z.kind} at {z.node}" + (f" ({z.scenario})" if label_scenarios else "")
+        if z.z_tree is not None:
+            (line,) = am.plot(z.f_hz, np.abs(z.z_tree), "o-", ms=3, label=f"{label}: tree")
+            ap.plot(z.f_hz, np.angle(z.z_tree), "o-", ms=3, color=line.get_color())
+            am.plot(z.f_hz, np.abs(z.z_used), "--", color=line.get_color(), label=f"{label}: fit used by the solver")
+            ap.plot(z.f_hz, np.angle(z.z_used), "--", color=line.get_color())
+        else:
+            (line,) = am.plot(z.f_hz, np.abs(z.z_used), "s-", ms=3, label=label)
+            ap.plot(z.f_hz, np.angle(z.z_used), "s-", ms=3, color=line.get_color())
     am.set_xlabel("frequency [Hz]")
     am.set_ylabel("|Z| [dyn s/cm⁵]")
     ap.set_xlabel("frequency [Hz]")

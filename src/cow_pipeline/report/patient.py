@@ -1,9 +1,9 @@
 """The per-patient report: `results/<patient>/report.html` plus its figures as PNG files.
 
-Reads result files only: `sim/<scenario>/` (io/results.py), `analysis/` (computed in memory when the
-analyse stage has not run), `geometry/qc.png` and the radius QC flags of `geometry/vessels.csv` when the
-geometry stage made them, and the patient's network.json (io/patient_network.py) for coordinates and
-territories.
+Reads result files only: `sim/<scenario>/` (result.py, SimulationResult.read), `analysis/` (computed in
+memory by analysis/ when the analyse stage has not run), `geometry/qc.png` and the radius QC flags of
+`geometry/vessels.csv` when the geometry stage made them, and the patient's network.json
+(io/patient_network.py) for coordinates and territories. It draws and formats; the numbers are analysis/'s.
 
 A network of any size gives a report of bounded size: the vessels drawn one by one are chosen by
 report/selection.py (every vessel of a network of up to 24, else the named circle-of-Willis vessels and
@@ -22,17 +22,18 @@ import pandas as pd
 import yaml
 
 from .. import anatomy, provenance
+from ..analysis.impedance import outlet_impedances
 from ..analysis.metrics import METRICS
-from ..analysis.tables import analyse_patient, scenario_order
+from ..analysis.tables import analyse_patient, flow_change_vs_control, scenario_order
 from ..analysis.territories import OTHER, TERRITORY_COLUMNS, territory_table, vessel_territories
 from ..errors import CowError, InputError
 from ..io.analysis_files import read_metrics
 from ..io.atomic import atomic_dir, atomic_write_text
 from ..io.jsonfile import read_json
 from ..io.patient_network import network_file, read_patient_network
-from ..io.results import read_simulation
 from ..layout import ResultsLayout
 from ..patient_folder import plan_patient
+from ..result import SimulationResult
 from . import figures
 from .html import data_uri, render, table_html
 from .selection import VesselSelection, merged_polylines, node_points, select_vessels, vessel_polylines
@@ -224,8 +225,8 @@ def make_figures(patient_results: Path, records, metrics, wia_series: dict, fig_
                           "Modulus and phase of each outlet's input impedance (thesis figure 3.4): structured trees "
                           "(their own recursion, and the passive fit the solver uses) and Windkessels."
                           + ("" if sel.is_whole else " The outlets of the drawn vessels (else of the largest)."),
-                          figures.outlet_impedance(shown, fig_dir / "outlet_impedance.png",
-                                                   nodes=_impedance_nodes(control.case, sel))))
+                          figures.outlet_impedance(outlet_impedances(shown, nodes=_impedance_nodes(control.case, sel)),
+                                                   fig_dir / "outlet_impedance.png", label_scenarios=len(shown) > 1)))
     if metrics["area_reduction"].nunique() > 1:
         out.append(Figure("sweep", "Metrics against area reduction",
                           "Each vessel's midpoint metrics against the stenosis area reduction of the scenario "
@@ -256,18 +257,18 @@ def _wia_midpoints(wia: pd.DataFrame, order: dict) -> pd.DataFrame:
 
 
 def _glance(metrics: pd.DataFrame) -> tuple[pd.DataFrame, str]:
-    plain = metrics[metrics["sweep"].fillna("") == ""]
-    control = (plain if len(plain) else metrics).sort_values("area_reduction", kind="stable")["scenario"].iloc[0]
-    base = metrics[metrics["scenario"] == control].set_index("vessel")
+    """The at-a-glance table: one row per scenario, each vessel's mean pressure and flow and the flow's change
+    against the control (analysis/tables.py, flow_change_vs_control)."""
+    changes, control = flow_change_vs_control(metrics)
     rows = []
-    for sc, grp in metrics.groupby("scenario", sort=False):
+    for sc, grp in changes.groupby("scenario", sort=False):
         row = {"scenario": sc, "area reduction [%]": 100 * float(grp["area_reduction"].iloc[0])}
         for _, r in grp.iterrows():
-            q0 = base.loc[r["vessel"], "q_mean_ml_s"]
             row[f"{r['vessel']} p [mmHg]"] = r["p_mean_mmHg"]
             row[f"{r['vessel']} q [ml/s]"] = r["q_mean_ml_s"]
             if sc != control:
-                row[f"{r['vessel']} Δq"] = f"{100 * (r['q_mean_ml_s'] - q0) / abs(q0):+.1f} %" if q0 else "–"
+                dq = r["q_change_vs_control_percent"]
+                row[f"{r['vessel']} Δq"] = "–" if pd.isna(dq) else f"{dq:+.1f} %"
         rows.append(row)
     return pd.DataFrame(rows).fillna("–"), control
 
@@ -291,7 +292,7 @@ def build_patient_report(patient_results: Path, out_file: Path, *, patient_dir: 
     if not sims:
         raise InputError("no simulation results (sim/<scenario>/ folders); accepted: a patient's results folder "
                          "as written by the workflow", source=str(patient_results))
-    records = [read_simulation(d) for d in sims]
+    records = [SimulationResult.read(d) for d in sims]
     records.sort(key=lambda r: scenario_order(r.case))  # the control first
     network_json = _network_json_of(patient_dir)
     network = read_patient_network(patient_results, network_json)
@@ -408,14 +409,13 @@ def _render(patient_results, records, metrics, wia, order, figs, patient_dir, pl
     patient = str(meta.get("patient") or patient_results.name)
     named = set(_wia_vessels(sel))
     mid = _wia_midpoints(wia[wia["vessel"].isin(named)], order)
-    solver_rows = [{"scenario": r.scenario, "converged": "yes" if r.summary["converged"] else "NO",
-                    "cycles": r.summary["cycles"], "dt [s]": r.summary["dt_s"],
-                    "probe sampling [ms]": 1e3 * r.sample_dt_s, "cells": r.summary["n_cells"],
+    solver_rows = [{"scenario": r.scenario, "converged": "yes" if r.converged else "NO",
+                    "cycles": r.cycles, "dt [s]": r.dt_s,
+                    "probe sampling [ms]": 1e3 * r.sample_dt_s, "cells": r.n_cells,
                     # local time stepping (docs/solver.md): which vessels took several substeps per step
-                    "substeps": (f"{r.summary['substeps']} on {len(r.summary.get('substepped_vessels') or [])} vessels"
-                                 if r.summary.get("substeps", 1) > 1 else "none"),
-                    "mass-balance error": r.summary["mass_balance_error"], "wall time [s]": r.summary["wall_time_s"],
-                    "last Δp [mmHg]": (r.summary.get("cycle_changes") or [{"dp_mmHg": float("nan")}])[-1]["dp_mmHg"]}
+                    "substeps": (f"{r.substeps} on {len(r.substepped_vessels)} vessels" if r.substeps > 1 else "none"),
+                    "mass-balance error": r.mass_balance_error, "wall time [s]": r.wall_time_s,
+                    "last Δp [mmHg]": r.history[-1][0] if r.history else float("nan")}
                    for r in records]
     inputs = None
     if patient_dir is not None and Path(patient_dir).is_dir():
@@ -430,7 +430,7 @@ def _render(patient_results, records, metrics, wia, order, figs, patient_dir, pl
         "patient.html.j2", patient=patient, description=meta.get("patient_description") or "",
         n_scenarios=len(records), date=provenance.now_utc(), stenosed=sorted(
             {v.name for r in records for v in r.case.network.vessels if any(s.area_reduction > 0 for s in v.stenoses)}),
-        control=control, all_converged=all(r.summary["converged"] for r in records),
+        control=control, all_converged=all(r.converged for r in records),
         glance_table=table_html(glance, left=("scenario",)),
         figures=[{"key": f.key, "title": f.title, "caption": f.caption, "data_uri": data_uri(f.path)} for f in figs],
         metric_doc="; ".join(f"{m.name} [{m.unit}]: {m.doc}" for m in METRICS) + ".",

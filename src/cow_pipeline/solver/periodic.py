@@ -4,68 +4,18 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..errors import InputError, NumericalError
 from ..physics import wall as wall_law
+from ..result import SimulationResult
 from ..units import MMHG_DYN_CM2
 from . import budget, kernels
 from .grid import Grid
 from .slow_modes import correct_after_cycle, slow_modes
 from .start import initial_state, mean_state, pressure_range
 from .substeps import StepPlan, Topology, plan_steps, single_step
-
-
-@dataclass
-class SimulationResult:
-    """The last cycle at the stored resolution, plus the run's figures."""
-
-    case_name: str
-    t_s: np.ndarray  # (n_probe_samples,) times of the probe samples within the last cycle, from 0
-    probes: list  # grid.Probe
-    probe_p: np.ndarray  # (n_probes, n_probe_samples) dyn/cm^2
-    probe_q: np.ndarray  # ml/s
-    probe_a: np.ndarray  # cm^2
-    field_t_s: np.ndarray  # (n_store,) times of the stored samples (every store_dt_s, interpolated in time)
-    field_A: np.ndarray | None  # (n_store, n_nodes)
-    field_Q: np.ndarray | None
-    field_p: np.ndarray | None  # dyn/cm^2
-    node_vessel: np.ndarray  # vessel index of every node
-    node_x_cm: np.ndarray
-    vessel_names: list
-    converged: bool
-    cycles: int
-    dt_s: float
-    dx_cm: dict
-    n_cells: int
-    wall_time_s: float
-    mass_balance_error: float
-    boundary_mean_flow: dict  # node -> mean flow out of the network [ml/s] (inflow negative)
-    boundary_mean_pressure: dict  # node -> mean pressure at the boundary end [dyn/cm^2]
-    boundary_info: dict = field(default_factory=dict)  # node -> the model's description (kind, fit error, ...)
-    history: list = field(default_factory=list)  # per cycle: (max dp mmHg, max rel dq)
-    dt_reductions: int = 0  # times the automatic step was lowered after a CFL violation
-    cell_updates: int = 0  # node updates over the run (a substepped segment's nodes once per substep)
-    substeps: int = 1  # substeps per step of the substepped vessels (solver/substeps.py)
-    cell_updates_per_cycle: int = 0  # cells times their steps or substeps in one cycle
-    substepped_vessels: list = field(default_factory=list)
-
-    def probe_index(self, vessel: str, x_cm: float) -> int:
-        for k, p in enumerate(self.probes):
-            if p.vessel == vessel and abs(p.x_cm - x_cm) < 1e-9:
-                return k
-        raise KeyError((vessel, x_cm))
-
-    def vessel_probe_indices(self, vessel: str) -> list[int]:
-        return [k for k, p in enumerate(self.probes) if p.vessel == vessel]
-
-    def midpoint(self, vessel: str) -> int:
-        ks = self.vessel_probe_indices(vessel)
-        xs = [self.probes[k].x_cm for k in ks]
-        L = max(xs)
-        return min(ks, key=lambda k: abs(self.probes[k].x_cm - 0.5 * L))
 
 
 class Simulation:
@@ -265,13 +215,14 @@ class Simulation:
         node_vessel = np.repeat([seg.vessel for seg in g.segments], g.nn)
         dx_by_vessel = {v.name: float(g.dx[g.seg_of_vessel[i][0]]) for i, v in enumerate(vessels)}
         return SimulationResult(
-            case_name=case.name,
+            case=case,
             t_s=np.arange(self.nsteps) * self.dt if self.probe_every_step else self.store_t.copy(),
             field_t_s=self.store_t.copy(),
-            probes=g.probes, probe_p=p, probe_q=probe_Q.copy(), probe_a=probe_A.copy(),
+            probe_vessel=tuple(pr.vessel for pr in g.probes), probe_x_cm=np.array([pr.x_cm for pr in g.probes]),
+            probe_p=p, probe_q=probe_Q.copy(), probe_a=probe_A.copy(),
             field_A=field_A if store_fields else None, field_Q=field_Q if store_fields else None,
             field_p=self._field_pressure(field_A) if store_fields else None,
-            node_vessel=node_vessel, node_x_cm=g.x_node.copy(), vessel_names=[v.name for v in vessels],
+            node_vessel=node_vessel, node_x_cm=g.x_node.copy(),
             converged=converged, cycles=cycles, dt_s=self.dt, dx_cm=dx_by_vessel,
             n_cells=int(np.sum(g.nn - 1)), wall_time_s=wall, mass_balance_error=float(mass_err),
             boundary_mean_flow={b.node: float(bqsum[k] / self.nsteps) for k, b in enumerate(g.boundaries)},
