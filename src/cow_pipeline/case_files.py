@@ -9,7 +9,7 @@ from .cases import build_cases
 from .errors import InputError
 from .io.case_json import read_case
 from .io.openbf import load_openbf
-from .io.vessel_table import read_vessel_table
+from .io.network_json import read_network_spec
 from .io.yamlfile import read_yaml
 
 
@@ -31,13 +31,13 @@ def load_case_any(path: Path, *, patient: Path | None = None, scenario: str | No
         if not patient.exists():
             raise InputError("a vessel table needs a patient.yaml (boundary conditions): give --patient",
                              source=str(path))
-        return _pick_scenario(patient, read_vessel_table(path), scenario)
+        return _pick_scenario(patient, read_network_spec(path, kind="vessel_table"), scenario)
     raise InputError(f"unknown case format '{suffix}'; accepted: case .json, openBF .yaml, patient.yaml, "
                      "vessel table .csv with patient.yaml", source=str(path))
 
 
-def _pick_scenario(patient_yaml: Path, rows, scenario):
-    cases = build_cases(patient_yaml, vessel_rows=rows)
+def _pick_scenario(patient_yaml: Path, network_spec, scenario):
+    cases = build_cases(patient_yaml, network_spec=network_spec)
     if scenario is None:
         if len(cases) > 1:
             names = ", ".join(c.scenario for c in cases)

@@ -37,8 +37,8 @@ from pathlib import Path
 from . import anatomy, steady_network
 from .case import Case
 from .errors import InputError
-from .io.network_json import read_network
-from .io.vessel_table import read_vessel_table, rows_from_network
+from .io.network_json import read_network_spec
+from .io.vessel_table import NetworkSpec
 from .io.yamlfile import read_yaml
 from .network import STENOSIS_SPEC, Blood, Friction, Network, Stenosis, Vessel, Wall
 from .params import REQUIRED, Param, check_number, parse_block
@@ -236,22 +236,9 @@ def load_patient(path) -> dict:
     return parse_block("patient", PATIENT_SPEC, read_yaml(path), source=str(path))
 
 
-def network_from_rows(rows, *, wall: Wall, friction: Friction, source) -> Network:
-    vessels = []
-    for r in rows:
-        d = {k: r[k] for k in ("name", "from", "to", "length_cm", "r_proximal_cm", "r_distal_cm")}
-        d["label"] = r.get("label", "")
-        vessels.append(Vessel.from_dict(d, default_wall=wall, default_friction=friction, source=source))
-    return Network(vessels=tuple(vessels))
-
-
-def read_network_json(path) -> list[dict]:
-    """Vessel rows (CGS) from the geometry stage's network.json (docs/contracts.md, checked)."""
-    return rows_from_network(read_network(path))
-
-
-def build_cases(patient_yaml, *, vessel_rows=None) -> list[Case]:
-    """All scenario cases of a patient. `vessel_rows` overrides the patient's geometry source."""
+def build_cases(patient_yaml, *, network_spec: NetworkSpec | None = None) -> list[Case]:
+    """All scenario cases of a patient. `network_spec` (io.network_json.read_network_spec) overrides the
+    patient's geometry source."""
     patient_yaml = Path(patient_yaml)
     src = str(patient_yaml)
     base = patient_yaml.parent
@@ -259,15 +246,17 @@ def build_cases(patient_yaml, *, vessel_rows=None) -> list[Case]:
     blood = Blood.from_dict(p["blood"] or {}, source=src)
     wall = Wall.from_dict(p["wall"] or {}, source=src)
     friction = Friction.from_dict(p["friction"] or {}, source=src)
-    if vessel_rows is None:
+    if network_spec is None:
         if p["vessel_table"]:
-            vessel_rows = read_vessel_table(_resolve(base, p["vessel_table"], src, "vessel_table"))
+            network_spec = read_network_spec(_resolve(base, p["vessel_table"], src, "vessel_table"),
+                                             kind="vessel_table")
         elif p["network_json"]:
-            vessel_rows = read_network_json(_resolve(base, p["network_json"], src, "network_json"))
+            network_spec = read_network_spec(_resolve(base, p["network_json"], src, "network_json"),
+                                             kind="network_json")
         else:
             raise InputError("no geometry: give vessel_table or network_json (or run the geometry stage)",
                              source=src, field="vessel_table")
-    network = network_from_rows(vessel_rows, wall=wall, friction=friction, source=src)
+    network = network_spec.to_network(wall=wall, friction=friction, source=src)
     by_name = {v.name: v for v in network.vessels}
 
     def node_of(block, d, end):

@@ -19,17 +19,18 @@ from typing import NamedTuple
 from .analysis.tables import analyse_patient
 from .batch import result_line, run_case, simulate_batch, with_cycles
 from .case_files import load_case_any
-from .cases import build_cases, read_network_json
+from .cases import build_cases
 from .errors import CowError, InputError
 from .geometry import run_geometry
 from .io.analysis_files import write_analysis
+from .io.network_json import read_network_spec
 from .io.atomic import atomic_dir, atomic_write_text
-from .result import SimulationResult
 from .layout import ResultsLayout
 from .new_patient import new_patient
 from .patient_folder import check_patient, provenance_json
 from .report.cohort import build_cohort, patient_status
 from .report.patient import build_patient_report
+from .result import SimulationResult
 from .stage_status import FAILED, OK, input_hashes, write_status
 
 EXIT_BAD_INPUT = 2
@@ -84,8 +85,8 @@ def cmd_status(args) -> Done:
 
 
 def cmd_cases(args) -> Done:
-    rows = read_network_json(Path(args.network)) if args.network else None
-    cases = build_cases(Path(args.patient), vessel_rows=rows)
+    spec = read_network_spec(Path(args.network), kind="network_json") if args.network else None
+    cases = build_cases(Path(args.patient), network_spec=spec)
     out = Path(args.out)
     if args.scenario:
         chosen = [c for c in cases if c.scenario == args.scenario]

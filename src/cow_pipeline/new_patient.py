@@ -27,8 +27,7 @@ from .errors import InputError
 # the geometry stage's own tests of what a file is (geometry/__init__.py), so the two agree
 from .geometry import _has_lines_only, _is_table
 from .io.labelmap import is_labelmap_path
-from .io.network_json import read_network
-from .io.vessel_table import read_vessel_table
+from .io.network_json import read_network, read_network_spec
 from .patient_folder import PATIENT_FILE
 
 #: the bundled ICA waveform shape (its README: made by tools/make_ica_inflow.py after Kang 2023 5.2, 6.4)
@@ -74,7 +73,7 @@ def input_kind(path: Path) -> InputKind:
         return InputKind("geometry", "SWC centerlines (a vessel tree)")
     if path.suffix.lower() in TABLE_SUFFIXES:
         if _is_table(path) == "vessel_table":
-            read_vessel_table(path)
+            read_network_spec(path, kind="vessel_table")
             return InputKind("vessel_table", "a vessel table")
         return InputKind("geometry", "a Slicer centerline properties table")
     if path.suffix.lower() in POLYDATA_SUFFIXES:

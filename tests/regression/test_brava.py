@@ -64,12 +64,12 @@ def subject(request):
 def test_vessels_ends_and_length(subject):
     name, _, res, facts = subject
     assert len(res.vessels) == facts["vessels"]  # every run between branch points / ends, nothing merged
-    ends = [n for n in res.nodes if n["kind"] in ("inlet", "outlet")]
+    ends = [n for n in res.nodes if n.kind in ("inlet", "outlet")]
     assert len(ends) == facts["ends"] and 107 <= len(ends) <= 111
-    total = sum(v["length_mm"] for v in res.vessels)
+    total = sum(v.length_mm for v in res.vessels)
     assert total == pytest.approx(facts["length_mm"], rel=1e-9)
     assert 7400.0 <= total <= 8000.0  # BraVa: about 7.5-7.9 m per subject
-    assert len({v["name"] for v in res.vessels}) == len(res.vessels)
+    assert len({v.name for v in res.vessels}) == len(res.vessels)
 
 
 def test_inlets_are_the_root_trunk_and_the_other_two_trunks(subject):
@@ -84,10 +84,10 @@ def test_inlets_are_the_root_trunk_and_the_other_two_trunks(subject):
     lowest = float(np.min(xyz @ sup))
     for i in inlets:
         assert float(np.asarray(i["xyz_mm"]) @ sup) < lowest + 0.25 * float(np.ptp(xyz @ sup))
-    kinds = {n["id"]: n["kind"] for n in res.nodes}
+    kinds = {n.id: n.kind for n in res.nodes}
     for v in res.vessels:
-        if v["label"] in ("R-ICA", "L-ICA", "BA"):
-            assert kinds[v["from"]] == "inlet"
+        if v.label in ("R-ICA", "L-ICA", "BA"):
+            assert kinds[v.from_node] == "inlet"
 
 
 def test_territory_codes_from_the_coordinates(subject):
@@ -107,14 +107,14 @@ def test_territory_codes_from_the_coordinates(subject):
         lat = abs(float((cen[f"{s}-MCA"] - mid) @ right))
         assert lat > 2 * max(abs(float((cen[f"{s}-{t}"] - mid) @ right)) for t in ("ACA", "PCA"))
     # the vessel labels: all six territories, each vessel on its territory's side of the midline
-    labels = {v["label"] for v in res.vessels}
+    labels = {v.label for v in res.vessels}
     assert set(TERRITORIES) <= labels and {"R-ICA", "L-ICA", "BA", "CoW"} <= labels
     for v in res.vessels:
-        if v["territory"]:
-            assert v["territory"] == v["label"]
-            side = float((np.mean(v["_xyz"], axis=0) - mid) @ right)
+        if v.territory:
+            assert v.territory == v.label
+            side = float((np.mean(v.centerline_mm, axis=0) - mid) @ right)
             if abs(side) > 10.0:  # ACA branches cross the midline by a few mm
-                assert (side > 0) == v["label"].startswith("R-"), (v["name"], side)
+                assert (side > 0) == v.label.startswith("R-"), (v.name, side)
     # the inlet trunks' sides
     for i in res.info["inlets"]:
         off = float((np.asarray(i["xyz_mm"]) - mid) @ right)
@@ -132,9 +132,9 @@ def test_radii_and_qc(subject):
     q = res.info["radius_step_mm"]
     assert q == pytest.approx(0.31)
     for v in res.vessels:
-        lo, hi = v["_r"].min() - q / 2, v["_r"].max() + q / 2
-        assert lo - 1e-9 <= v["r_proximal_mm"] <= hi + 1e-9 and lo - 1e-9 <= v["r_distal_mm"] <= hi + 1e-9
-    flagged = sorted(v["name"] for v in res.vessels if v["qc_flags"])
+        lo, hi = v.radius_mm.min() - q / 2, v.radius_mm.max() + q / 2
+        assert lo - 1e-9 <= v.r_proximal_mm <= hi + 1e-9 and lo - 1e-9 <= v.r_distal_mm <= hi + 1e-9
+    flagged = sorted(v.name for v in res.vessels if v.qc_flags)
     assert flagged == {"BG0003": ["L-ACA-6"], "BG0002": []}[name]
 
 

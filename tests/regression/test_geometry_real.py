@@ -20,8 +20,10 @@ import vmtk  # noqa: E402,F401  (a missing geometry dependency must fail, not sk
 import SimpleITK as sitk  # noqa: E402
 from scipy import ndimage  # noqa: E402
 
+from cow_pipeline.anatomy import TOPCOW_LABELS  # noqa: E402
 from cow_pipeline.geometry import pipeline, run_geometry  # noqa: E402
-from cow_pipeline.io.labelmap import TOPCOW_LABELS, read_labelmap  # noqa: E402
+from cow_pipeline.io.labelmap import read_labelmap  # noqa: E402
+from cow_pipeline.io.network_json import read_network_spec  # noqa: E402
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "geometry"
 TOPCOW = DATA / "topcow_ct_roi_003.nii.gz"
@@ -52,8 +54,8 @@ def test_topcow_every_label_becomes_a_vessel(topcow):
     present, _ = _label_truth()
     assert present == {"BA", "R-PCA", "L-PCA", "R-ICA", "R-MCA", "L-ICA", "L-MCA", "R-PComm", "L-PComm", "AComm",
                        "R-ACA", "L-ACA"}
-    assert {v["label"] for v in topcow.vessels} == present
-    names = {v["name"] for v in topcow.vessels}
+    assert {v.label for v in topcow.vessels} == present
+    names = {v.name for v in topcow.vessels}
     for want in ("R-MCA", "L-MCA", "R-A1", "R-A2", "L-A2", "AComm", "R-PComm", "L-PComm", "R-P1", "L-P1", "R-P2",
                  "L-P2", "BA"):
         assert want in names, (want, sorted(names))
@@ -66,8 +68,8 @@ def test_topcow_connections_match_the_label_map(topcow):
     _, touch = _label_truth()
     at_node: dict[str, list] = {}
     for v in topcow.vessels:
-        for n in (v["from"], v["to"]):
-            at_node.setdefault(n, []).append(v["label"])
+        for n in (v.from_node, v.to_node):
+            at_node.setdefault(n, []).append(v.label)
     shared = set()
     for labels in at_node.values():
         for a in labels:
@@ -89,12 +91,12 @@ def test_topcow_inlets_and_ring(topcow):
     and the only loops are the ones through the heart: with the three inlets joined to one upstream
     node the network has exactly the cycle rank of the image's label-contact graph joined the same way.
     """
-    kinds = {n["id"]: n["kind"] for n in topcow.nodes}
-    inlet_labels = sorted(v["label"] for v in topcow.vessels if kinds[v["from"]] == "inlet")
+    kinds = {n.id: n.kind for n in topcow.nodes}
+    inlet_labels = sorted(v.label for v in topcow.vessels if kinds[v.from_node] == "inlet")
     assert inlet_labels == ["BA", "L-ICA", "R-ICA"]
     g = nx.MultiGraph()
     for v in topcow.vessels:
-        g.add_edge(v["from"], v["to"], label=v["label"])
+        g.add_edge(v.from_node, v.to_node, label=v.label)
     for n, k in kinds.items():
         if k == "inlet":
             g.add_edge("heart", n, label="heart")
@@ -130,11 +132,11 @@ def test_topcow_radii_physiological(topcow):
     assert l_p1.min() == pytest.approx(img.GetSpacing()[0])
     low = {"L-P1": min(0.5, 0.95 * l_p1.min())}
     for v in topcow.vessels:
-        assert low.get(v["name"], 0.5) <= v["r_inscribed_mean_mm"] <= 2.5, (v["name"], v["r_inscribed_mean_mm"])
-        assert 0.45 <= v["r_mean_mm"] <= 2.75, (v["name"], v["r_mean_mm"])
+        assert low.get(v.name, 0.5) <= v.r_inscribed_mean_mm <= 2.5, (v.name, v.r_inscribed_mean_mm)
+        assert 0.45 <= v.r_mean_mm <= 2.75, (v.name, v.r_mean_mm)
         for k in ("r_proximal_mm", "r_distal_mm"):
-            assert 0.3 <= v[k] <= 3.0, (v["name"], k, v[k])
-        assert v["length_mm"] > 1.0
+            assert 0.3 <= getattr(v, k) <= 3.0, (v.name, k, getattr(v, k))
+        assert v.length_mm > 1.0
 
 
 def test_topcow_run_geometry_writes_contract(tmp_path):
@@ -174,15 +176,15 @@ def test_topcow_mr_separate_systems_keep_their_inlets(topcow_mr):
                                                              - {"A2-3rd"}]))
     res = topcow_mr
     assert not any("kept the largest" in w for w in res.warnings)
-    names = [v["name"] for v in res.vessels]
+    names = [v.name for v in res.vessels]
     assert len(names) == len(set(names)), sorted(names)
     present = {TOPCOW_LABELS[int(v)] for v in np.unique(a) if v}
-    assert {v["label"] for v in res.vessels} == present
-    kinds = {n["id"]: n["kind"] for n in res.nodes}
+    assert {v.label for v in res.vessels} == present
+    kinds = {n.id: n.kind for n in res.nodes}
     systems = {n.split("n")[0] for n in kinds}
     assert systems == {"s1", "s2", "s3"}
-    inlets = {s_: sorted(v["label"] for v in res.vessels
-                         if kinds[v["from"]] == "inlet" and v["from"].startswith(s_ + "n")) for s_ in systems}
+    inlets = {s_: sorted(v.label for v in res.vessels
+                         if kinds[v.from_node] == "inlet" and v.from_node.startswith(s_ + "n")) for s_ in systems}
     assert inlets == {"s1": ["BA", "L-ICA", "R-ICA"], "s2": ["L-ICA"], "s3": ["R-ICA"]}
     assert {"R-ICA-1", "R-ICA-2", "R-ICA-3", "L-ICA-1", "L-ICA-2", "L-ICA-3"} <= set(names)
 
@@ -191,13 +193,13 @@ def _network_topology(res):
     """Label pairs that meet at a network node, and the cycle rank with the inlets joined to a heart."""
     at_node: dict[str, set] = {}
     for v in res.vessels:
-        for n in (v["from"], v["to"]):
-            at_node.setdefault(n, set()).add(v["label"])
+        for n in (v.from_node, v.to_node):
+            at_node.setdefault(n, set()).add(v.label)
     pairs = {frozenset((x, y)) for labels in at_node.values() for x in labels for y in labels if x != y}
     g = nx.MultiGraph()
     for v in res.vessels:
-        g.add_edge(v["from"], v["to"])
-    g.add_edges_from(("heart", n["id"]) for n in res.nodes if n["kind"] == "inlet")
+        g.add_edge(v.from_node, v.to_node)
+    g.add_edges_from(("heart", n.id) for n in res.nodes if n.kind == "inlet")
     return pairs, g.number_of_edges() - g.number_of_nodes() + nx.number_connected_components(g)
 
 
@@ -218,11 +220,11 @@ def test_topcow_ct_and_mr_give_the_same_topology(topcow, topcow_mr):
     assert touch_ct <= pairs_ct and touch_mr <= pairs_mr
     assert pairs_ct & touch_ct == pairs_mr & touch_mr
     assert rank_ct == rank_mr == 2
-    kinds = {n["id"]: n["kind"] for n in topcow_mr.nodes}
-    circle = sorted(v["label"] for v in topcow_mr.vessels
-                    if v["from"].startswith("s1n") and kinds[v["from"]] == "inlet")
-    kinds_ct = {n["id"]: n["kind"] for n in topcow.nodes}
-    assert circle == sorted(v["label"] for v in topcow.vessels if kinds_ct[v["from"]] == "inlet")
+    kinds = {n.id: n.kind for n in topcow_mr.nodes}
+    circle = sorted(v.label for v in topcow_mr.vessels
+                    if v.from_node.startswith("s1n") and kinds[v.from_node] == "inlet")
+    kinds_ct = {n.id: n.kind for n in topcow.nodes}
+    assert circle == sorted(v.label for v in topcow.vessels if kinds_ct[v.from_node] == "inlet")
 
 
 CUBE = np.ones((3, 3, 3), bool)
@@ -267,18 +269,18 @@ def test_topcow_radius_qc_of_the_issue(topcow):
     img = sitk.ReadImage(str(TOPCOW))
     a = sitk.GetArrayFromImage(img)
     edt = ndimage.distance_transform_edt(a > 0, sampling=img.GetSpacing()[::-1])
-    by = {v["name"]: v for v in topcow.vessels}
+    by = {v.name: v for v in topcow.vessels}
     p1 = _local_radii(a, edt, 2, start=1, stop=8)  # R-PCA from the basilar to the R-PComm
     assert 0.45 <= p1.min() and p1.max() <= 0.95
     v = by["R-P1"]
     for k in ("r_proximal_mm", "r_distal_mm", "r_median_mm"):
-        assert p1.min() - 0.25 <= v[k] <= p1.max() + 0.25, (k, v[k], p1)
-    assert "profile_2x" in v["qc_flags"].split(";")
+        assert p1.min() - 0.25 <= getattr(v, k) <= p1.max() + 0.25, (k, getattr(v, k), p1)
+    assert "profile_2x" in v.qc_flags.split(";")
     acomm = _local_radii(a, edt, 10, start=11, stop=12)
     assert len(acomm) == 1
     a1, l_aca = _local_radii(a, edt, 11, start=4, stop=10), _local_radii(a, edt, 12, start=10)
     assert acomm.max() > 1.1 * max(np.median(a1), np.median(l_aca))
-    assert "comm_wider" in by["AComm"]["qc_flags"].split(";")
+    assert "comm_wider" in by["AComm"].qc_flags.split(";")
     assert any("implausible radius" in w and "R-P1" in w and "AComm" in w for w in topcow.warnings)
 
 
@@ -286,30 +288,28 @@ def test_topcow_implausible_radius_median_option(tmp_path, topcow):
     """`geometry_options: {implausible_radius: median}`: every flagged vessel gets r_p = r_d = its median
     radius and k = 0, and says so; unflagged vessels are as without the option. vessels.csv with the
     QC columns is read back by the vessel-table reader."""
-    from cow_pipeline.io.vessel_table import read_vessel_table
-
     y = tmp_path / "patient.yaml"
     y.write_text("patient: p\ngeometry_options: {inlets: [R-ICA, L-ICA, BA], implausible_radius: median}\n")
     out = tmp_path / "g"
     with pytest.warns(UserWarning, match="replaced by their median radius"):
         run_geometry(TOPCOW, out, patient_yaml=y, qc=False)
     net = json.loads((out / "network.json").read_text())
-    keep = {v["name"]: v for v in topcow.vessels}
+    keep = {v.name: v for v in topcow.vessels}
     flagged = [v for v in net["vessels"] if v["qc_flags"]]
-    assert {v["name"] for v in flagged} == {n for n, v in keep.items() if v["qc_flags"]}
+    assert {v["name"] for v in flagged} == {n for n, v in keep.items() if v.qc_flags}
     for v in net["vessels"]:
         k = keep[v["name"]]
         if v["qc_flags"]:
-            assert v["qc_flags"] == k["qc_flags"] + ";radius_median"
-            assert v["r_proximal_mm"] == v["r_distal_mm"] == pytest.approx(k["r_median_mm"], abs=1e-6)
+            assert v["qc_flags"] == k.qc_flags + ";radius_median"
+            assert v["r_proximal_mm"] == v["r_distal_mm"] == pytest.approx(k.r_median_mm, abs=1e-6)
             assert v["taper_k_per_cm"] == 0.0
         else:
-            assert v["r_proximal_mm"] == pytest.approx(k["r_proximal_mm"], abs=1e-6)
-            assert v["r_distal_mm"] == pytest.approx(k["r_distal_mm"], abs=1e-6)
-    rows = read_vessel_table(out / "vessels.csv")
-    assert [r["name"] for r in rows] == [v["name"] for v in net["vessels"]]
-    by = {r["name"]: r for r in rows}
-    assert by["AComm"]["r_proximal_cm"] == pytest.approx(keep["AComm"]["r_median_mm"] / 10, abs=1e-6)
+            assert v["r_proximal_mm"] == pytest.approx(k.r_proximal_mm, abs=1e-6)
+            assert v["r_distal_mm"] == pytest.approx(k.r_distal_mm, abs=1e-6)
+    spec = read_network_spec(out / "vessels.csv")
+    assert [r.name for r in spec.vessels] == [v["name"] for v in net["vessels"]]
+    by = {r.name: r for r in spec.vessels}
+    assert by["AComm"].r_proximal_mm == pytest.approx(keep["AComm"].r_median_mm, abs=1e-5)  # 1e-6 cm
 
 
 # ------------------------------------------------------------------------------------------ carotid
@@ -350,17 +350,17 @@ def test_carotid_three_branches_match_vmtk(source):
         res = pipeline.from_centerlines(read_centerline_polydata(CAROTID_CL), source=str(CAROTID_CL),
                                         src_tag="centerlines")
     assert len(res.vessels) == 3
-    kinds = sorted(n["kind"] for n in res.nodes)
+    kinds = sorted(n.kind for n in res.nodes)
     assert kinds == ["inlet", "junction", "outlet", "outlet"]
     ref = _vmtk_groups()
     assert len(ref) == 3
     for g, (xyz, r_ref) in ref.items():
         mid = xyz[len(xyz) // 2]
-        v = min(res.vessels, key=lambda v: np.min(np.linalg.norm(v["_xyz"] - mid, axis=1)))
-        r_ours = v["r_inscribed_mean_mm"] if "r_inscribed_mean_mm" in v else v["r_mean_mm"]
-        assert r_ours == pytest.approx(r_ref, rel=0.10), (g, v["name"], r_ours, r_ref)
-        assert v["r_mean_mm"] == pytest.approx(r_ref, rel=0.10), (g, v["name"], v["r_mean_mm"], r_ref)
+        v = min(res.vessels, key=lambda v: np.min(np.linalg.norm(v.centerline_mm - mid, axis=1)))
+        r_ours = v.r_inscribed_mean_mm if v.r_inscribed_mean_mm is not None else v.r_mean_mm
+        assert r_ours == pytest.approx(r_ref, rel=0.10), (g, v.name, r_ours, r_ref)
+        assert v.r_mean_mm == pytest.approx(r_ref, rel=0.10), (g, v.name, v.r_mean_mm, r_ref)
     # the inlet is the common carotid, the widest end
-    inlet = next(n["id"] for n in res.nodes if n["kind"] == "inlet")
-    cca = next(v for v in res.vessels if v["from"] == inlet)
-    assert cca["r_mean_mm"] == max(v["r_mean_mm"] for v in res.vessels)
+    inlet = next(n.id for n in res.nodes if n.kind == "inlet")
+    cca = next(v for v in res.vessels if v.from_node == inlet)
+    assert cca.r_mean_mm == max(v.r_mean_mm for v in res.vessels)

@@ -22,13 +22,14 @@ import pytest
 import vmtk  # noqa: E402,F401  (a missing geometry dependency must fail, not skip)
 from scipy import ndimage  # noqa: E402
 
+from cow_pipeline.anatomy import TOPCOW_LABELS  # noqa: E402
 from cow_pipeline.cases import build_cases  # noqa: E402
 from cow_pipeline.errors import InputError  # noqa: E402
 from cow_pipeline.geometry import pipeline  # noqa: E402
-from cow_pipeline.io.vessel_table import rows_from_network  # noqa: E402
-from cow_pipeline.physics.boundary import FlowInlet  # noqa: E402
-from cow_pipeline.io.labelmap import TOPCOW_LABELS, LabelMap, read_labelmap  # noqa: E402
+from cow_pipeline.io.labelmap import LabelMap, read_labelmap  # noqa: E402
 from cow_pipeline.io.network_json import network_dict  # noqa: E402
+from cow_pipeline.io.vessel_table import NetworkSpec  # noqa: E402
+from cow_pipeline.physics.boundary import FlowInlet  # noqa: E402
 
 from tests.conftest import PATIENTS  # noqa: E402
 
@@ -163,9 +164,9 @@ def _voxel(lm, xyz):
 
 def _own_label_run_mm(lm, a, v):
     """Longest stretch (mm) of a vessel's centerline that runs within one voxel of its own label."""
-    lid = next(k for k, name in TOPCOW_LABELS.items() if name == v["label"])
-    inside = ndimage.binary_dilation(a == lid, CUBE)[_voxel(lm, v["_xyz"])]
-    step = np.linalg.norm(np.diff(v["_xyz"], axis=0), axis=1)
+    lid = next(k for k, name in TOPCOW_LABELS.items() if name == v.label)
+    inside = ndimage.binary_dilation(a == lid, CUBE)[_voxel(lm, v.centerline_mm)]
+    step = np.linalg.norm(np.diff(v.centerline_mm, axis=0), axis=1)
     best = run = 0.0
     for ok, ds in zip(inside[1:] & inside[:-1], step):
         run = run + ds if ok else 0.0
@@ -176,35 +177,35 @@ def _own_label_run_mm(lm, a, v):
 def check_variant(lm, a, res, must, must_not):
     comp, truth, rank = _truth(a)
     assert min(t["size"] for t in truth) >= 0.02 * max(t["size"] for t in truth)  # no island the stage drops
-    names = [v["name"] for v in res.vessels]
+    names = [v.name for v in res.vessels]
     assert len(names) == len(set(names)), sorted(names)
     assert must <= set(names), (must - set(names), sorted(names))
     assert not must_not & set(names), (must_not & set(names), sorted(names))
     # systems: node ids s1n.., s2n.. (one system: n..)
-    system_of = {n["id"]: (n["id"].split("n")[0] or "s1") for n in res.nodes}
+    system_of = {n.id: (n.id.split("n")[0] or "s1") for n in res.nodes}
     systems = sorted(set(system_of.values()))
     assert len(systems) == len(truth), (systems, [t["labels"] for t in truth])
-    kinds = {n["id"]: n["kind"] for n in res.nodes}
+    kinds = {n.id: n.kind for n in res.nodes}
     matched = set()
     for s_ in systems:
-        vs = [v for v in res.vessels if system_of[v["from"]] == s_]
+        vs = [v for v in res.vessels if system_of[v.from_node] == s_]
         # the component the system runs through (every centerline point of every vessel)
-        ids = np.concatenate([comp[_voxel(lm, v["_xyz"])] for v in vs])
+        ids = np.concatenate([comp[_voxel(lm, v.centerline_mm)] for v in vs])
         ids = ids[ids > 0]  # a centerline end point on the wall may round to a background voxel
         c = int(ids[0])
         assert (ids == c).all(), (s_, np.bincount(ids))
         t = next(t for t in truth if t["id"] == c)
         matched.add(c)
-        assert {v["label"] for v in vs} == t["labels"], (s_, {v["label"] for v in vs}, t["labels"])
+        assert {v.label for v in vs} == t["labels"], (s_, {v.label for v in vs}, t["labels"])
         for v in vs:
             run = _own_label_run_mm(lm, a, v)
-            assert run >= 0.5 * v["length_mm"], (v["name"], run, v["length_mm"])
+            assert run >= 0.5 * v.length_mm, (v.name, run, v.length_mm)
         # connections: every touching label pair meets at a node; at every node each label touches
         # (or equals) the label of another vessel there
         at_node: dict[str, list[str]] = {}
         for v in vs:
-            for n in (v["from"], v["to"]):
-                at_node.setdefault(n, []).append(v["label"])
+            for n in (v.from_node, v.to_node):
+                at_node.setdefault(n, []).append(v.label)
         shared = set()
         for labels in at_node.values():
             shared |= {frozenset((x, y)) for x in labels for y in labels if x != y}
@@ -214,7 +215,7 @@ def check_variant(lm, a, res, must, must_not):
                     assert any(y == x or frozenset((x, y)) in t["touch"] for y in others), (s_, x, labels)
         assert t["touch"] <= shared, (s_, t["touch"] - shared)
         # inlets: the ICA and basilar ends of the system, else exactly one
-        inlet_labels = sorted(v["label"] for v in vs if kinds[v["from"]] == "inlet")
+        inlet_labels = sorted(v.label for v in vs if kinds[v.from_node] == "inlet")
         expect = sorted(t["labels"] & INLET_LABELS)
         if expect:
             assert inlet_labels == expect, (s_, inlet_labels, expect)
@@ -223,7 +224,7 @@ def check_variant(lm, a, res, must, must_not):
     assert matched == {t["id"] for t in truth}
     g = nx.MultiGraph()
     for v in res.vessels:
-        g.add_edge(v["from"], v["to"])
+        g.add_edge(v.from_node, v.to_node)
     g.add_edges_from(("heart", n) for n, k in kinds.items() if k == "inlet")
     assert g.number_of_edges() - g.number_of_nodes() + nx.number_connected_components(g) == rank
 
@@ -240,8 +241,8 @@ def test_variant_anatomy(maps, variant):
     check_variant(lm, a, res, must, must_not)
     # the network the stage writes passes its own contract check (issue 8 stopped here, exit 2,
     # "duplicate vessel name")
-    net = network_dict(res.nodes, res.vessels, source=variant)
-    assert [v["name"] for v in net["vessels"]] == [v["name"] for v in res.vessels]
+    net = network_dict(res.node_rows(), res.vessel_rows(), source=variant)
+    assert [v["name"] for v in net["vessels"]] == [v.name for v in res.vessels]
     if variant not in NO_INLET_LABEL:
         check_bundled_set_up_runs(which, net)
 
@@ -260,7 +261,7 @@ BUNDLED_MEAN_ML_S = {"R-ICA": 5.18, "L-ICA": 5.06, "BA": 2.77}  # the yaml's Tan
 
 def check_bundled_set_up_runs(which, net):
     """Every inlet node of every system gets the inflow of its label, as the bundled yaml gives it."""
-    cases = build_cases(BUNDLED[which], vessel_rows=rows_from_network(net))
+    cases = build_cases(BUNDLED[which], network_spec=NetworkSpec.from_network_dict(net))
     kinds = {n["id"]: n["kind"] for n in net["nodes"]}
     label_at = {v["from"]: v["label"] for v in net["vessels"]}
     flows = {b.node: b.mean_flow() for b in cases[0].boundaries if isinstance(b, FlowInlet)}
@@ -278,8 +279,8 @@ def test_a_piece_without_an_inlet_label_is_named(maps, variant):
     lm = LabelMap(labels=edit(base.labels), spacing=base.spacing, origin=base.origin, direction=base.direction,
                   source=variant, topcow=True)
     res = pipeline.from_labelmap(lm)
-    net = network_dict(res.nodes, res.vessels, source=variant)
+    net = network_dict(res.node_rows(), res.vessel_rows(), source=variant)
     with pytest.raises(InputError) as e:
-        build_cases(BUNDLED[which], vessel_rows=rows_from_network(net))
+        build_cases(BUNDLED[which], network_spec=NetworkSpec.from_network_dict(net))
     msg = str(e.value)
     assert f"(vessel '{NO_INLET_LABEL[variant]}" in msg and "no positive mean inflow" in msg, msg

@@ -179,7 +179,7 @@ def test_surface_in_metres_is_scaled(tmp_path):
         net, res = extract(p)
     ref = pipeline.from_surface(read_surface(CAROTID), source="mm")
     a = sorted(v["length_mm"] for v in net["vessels"])
-    b = sorted(v["length_mm"] for v in ref.vessels)
+    b = sorted(v.length_mm for v in ref.vessels)
     assert a == pytest.approx(b, rel=1e-3)
 
 
@@ -208,7 +208,7 @@ def test_labelmap_island_removed(tmp_path):
     with pytest.warns(UserWarning, match="small island"):
         res = pipeline.from_labelmap(lm)
     assert len(res.vessels) == 1
-    assert res.vessels[0]["length_mm"] == pytest.approx(30.0, rel=0.03)
+    assert res.vessels[0].length_mm == pytest.approx(30.0, rel=0.03)
 
 
 @pytest.mark.slow  # a VMTK centerline extraction (2-6 s)
@@ -219,8 +219,8 @@ def test_labelmap_separate_systems_each_get_an_inlet():
     with pytest.warns(UserWarning, match="separate systems"):
         res = pipeline.from_labelmap(lm)
     assert len(res.vessels) == 2
-    assert [n["kind"] for n in res.nodes].count("inlet") == 2
-    assert len({v["name"] for v in res.vessels}) == 2
+    assert [n.kind for n in res.nodes].count("inlet") == 2
+    assert len({v.name for v in res.vessels}) == 2
 
 
 def test_ras_header_converted(tmp_path):
@@ -290,7 +290,7 @@ def test_slicer_markup_curves(tmp_path):
     assert len(net["vessels"]) == 3
     ref = pipeline.from_centerlines(_vmtk_lines(), source="ref", src_tag="centerlines")
     assert sorted(v["length_mm"] for v in net["vessels"]) == pytest.approx(
-        sorted(v["length_mm"] for v in ref.vessels), rel=1e-6)
+        sorted(v.length_mm for v in ref.vessels), rel=1e-6)
     # one curve without radius: named
     bad = json.loads((folder / "Centerline curve (0).mrk.json").read_text())
     bad["markups"][0]["measurements"] = []

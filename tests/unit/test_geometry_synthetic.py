@@ -197,16 +197,16 @@ def taper_net(spacing=0.2):
 # ------------------------------------------------------------------------------------------ checks
 def _match(res, net):
     """truth vessel name -> result vessel, matched by end positions."""
-    node_xyz = {n["id"]: np.array(n["xyz_mm"]) for n in res.nodes}
+    node_xyz = {n.id: np.array(n.xyz_mm) for n in res.nodes}
     out = {}
     for name, pts, _, _ in net.vessels:
         a, b = np.asarray(pts[0], float), np.asarray(pts[-1], float)
         mid = np.asarray(pts[len(pts) // 2], float) if len(pts) > 2 else 0.5 * (a + b)
 
         def cost(v):
-            pa, pb = node_xyz[v["from"]], node_xyz[v["to"]]
+            pa, pb = node_xyz[v.from_node], node_xyz[v.to_node]
             c = min(np.linalg.norm(pa - a) + np.linalg.norm(pb - b), np.linalg.norm(pa - b) + np.linalg.norm(pb - a))
-            m = v["_xyz"][len(v["_xyz"]) // 2]
+            m = v.centerline_mm[len(v.centerline_mm) // 2]
             return c + np.linalg.norm(m - mid)
 
         out[name] = min(res.vessels, key=cost)
@@ -215,8 +215,8 @@ def _match(res, net):
 
 
 def _topology(res, net, *, loops=0):
-    assert len(res.vessels) == len(net.vessels), [(v["name"], v["length_mm"]) for v in res.vessels]
-    kinds = [n["kind"] for n in res.nodes]
+    assert len(res.vessels) == len(net.vessels), [(v.name, v.length_mm) for v in res.vessels]
+    kinds = [n.kind for n in res.nodes]
     n_end = sum(1 for d in net.degree.values() if d == 1)
     n_junction = sum(1 for d in net.degree.values() if d > 1)
     assert kinds.count("junction") == n_junction
@@ -227,7 +227,7 @@ def _topology(res, net, *, loops=0):
 
     g = nx.MultiGraph()
     for v in res.vessels:
-        g.add_edge(v["from"], v["to"])
+        g.add_edge(v.from_node, v.to_node)
     assert g.number_of_edges() - g.number_of_nodes() + nx.number_connected_components(g) == loops
     degs = sorted(d for d in net.degree.values() if d > 1)
     assert sorted(d for _, d in g.degree() if d > 1) == degs
@@ -239,21 +239,21 @@ def _check(res, net, *, ends_shortened=None, loops=0, plausible=True):
     _topology(res, net, loops=loops)
     m = _match(res, net)
     if plausible:
-        assert all(v["qc_flags"] == "" for v in res.vessels), [(v["name"], v["qc_flags"]) for v in res.vessels]
+        assert all(v.qc_flags == "" for v in res.vessels), [(v.name, v.qc_flags) for v in res.vessels]
     ends_shortened = ends_shortened or {}
     for name, pts, rp, rd in net.vessels:
         v = m[name]
         c0, c1 = ends_shortened.get(name, (0.0, 0.0))
         L = net.length(name) - c0 - c1
-        assert v["length_mm"] == pytest.approx(L, rel=0.03), (name, v["length_mm"], L)
+        assert v.length_mm == pytest.approx(L, rel=0.03), (name, v.length_mm, L)
         # radius at both ends of the fit and the mean, against the truth at x = 0 and x = L
-        flip = np.linalg.norm(v["_xyz"][0] - np.asarray(pts[0], float)) > np.linalg.norm(
-            v["_xyz"][0] - np.asarray(pts[-1], float))
+        flip = np.linalg.norm(v.centerline_mm[0] - np.asarray(pts[0], float)) > np.linalg.norm(
+            v.centerline_mm[0] - np.asarray(pts[-1], float))
         k = math.log(rp / rd) / net.length(name)
         rp, rd = rp * math.exp(-k * c0), rd * math.exp(k * c1)  # truth at the cut ends
         t_p, t_d = (rd, rp) if flip else (rp, rd)
-        assert v["r_proximal_mm"] == pytest.approx(t_p, rel=0.05), (name, v["r_proximal_mm"], t_p)
-        assert v["r_distal_mm"] == pytest.approx(t_d, rel=0.05), (name, v["r_distal_mm"], t_d)
+        assert v.r_proximal_mm == pytest.approx(t_p, rel=0.05), (name, v.r_proximal_mm, t_p)
+        assert v.r_distal_mm == pytest.approx(t_d, rel=0.05), (name, v.r_distal_mm, t_d)
     return m
 
 
@@ -281,7 +281,7 @@ def test_tapered_tube_labelmap():
     res = pipeline.from_labelmap(net.labelmap())
     m = _check(res, net, plausible=False)  # r 2 -> 1: on the QC's factor-2 threshold
     t = net.tubes[0]
-    assert m["tube"]["taper_k_per_cm"] == pytest.approx(t.k_per_cm, rel=0.10)
+    assert m["tube"].taper_k_per_cm == pytest.approx(t.k_per_cm, rel=0.10)
 
 
 @pytest.mark.parametrize("as_", ["labelmap", "surface"])
@@ -294,7 +294,7 @@ def test_tapered_bifurcation(as_):
     m = _check(res, net)
     for name, pts, rp, rd in net.vessels:
         k = math.log(rp / rd) / net.length(name) * 10.0
-        assert m[name]["taper_k_per_cm"] == pytest.approx(k, rel=0.10), (name, m[name]["taper_k_per_cm"], k)
+        assert m[name].taper_k_per_cm == pytest.approx(k, rel=0.10), (name, m[name].taper_k_per_cm, k)
 
 
 # ------------------------------------------------------------------------------------------ surfaces
@@ -342,7 +342,7 @@ def test_tapered_tube_open_surface():
     ends, short = _open(net)
     res = pipeline.from_surface(net.surface(0.25, open_ends=ends), source="synthetic-taper.stl")
     m = _check(res, net, ends_shortened=short, plausible=False)  # r 2 -> 1: on the QC's factor-2 threshold
-    assert m["tube"]["taper_k_per_cm"] == pytest.approx(net.tubes[0].k_per_cm, rel=0.10)
+    assert m["tube"].taper_k_per_cm == pytest.approx(net.tubes[0].k_per_cm, rel=0.10)
 
 
 def test_deterministic():
@@ -350,8 +350,9 @@ def test_deterministic():
     lm = net.labelmap()
     a = pipeline.from_labelmap(lm)
     b = pipeline.from_labelmap(lm)
-    strip = lambda vs: [{k: x for k, x in v.items() if not k.startswith("_")} for v in vs]  # noqa: E731
-    assert strip(a.vessels) == strip(b.vessels)
+    fields = lambda vs: [{k: (x.tolist() if isinstance(x, np.ndarray) else x) for k, x in vars(v).items()}  # noqa: E731
+                         for v in vs]
+    assert fields(a.vessels) == fields(b.vessels)
     assert a.nodes == b.nodes
 
 
@@ -379,11 +380,11 @@ def test_radius_qc_flags_a_wide_communicating_artery():
     with pytest.warns(UserWarning, match="implausible radius"):
         res = pipeline.from_labelmap(lm)
     assert len(res.vessels) == 5
-    flags = {v["label"] + ("" if v["label"] == "AComm" else f":{v['name']}"): v["qc_flags"] for v in res.vessels}
-    acomm = next(v for v in res.vessels if v["label"] == "AComm")
-    assert acomm["r_median_mm"] == pytest.approx(1.6, rel=0.05)
-    assert set(acomm["qc_flags"].split(";")) == {"comm_wider", "above_parent"}, flags
-    assert all(v["qc_flags"] == "" for v in res.vessels if v is not acomm), flags
+    flags = {v.label + ("" if v.label == "AComm" else f":{v.name}"): v.qc_flags for v in res.vessels}
+    acomm = next(v for v in res.vessels if v.label == "AComm")
+    assert acomm.r_median_mm == pytest.approx(1.6, rel=0.05)
+    assert set(acomm.qc_flags.split(";")) == {"comm_wider", "above_parent"}, flags
+    assert all(v.qc_flags == "" for v in res.vessels if v is not acomm), flags
 
 
 def test_radius_qc_median_replaces_an_implausible_taper():
@@ -394,8 +395,8 @@ def test_radius_qc_median_replaces_an_implausible_taper():
     with pytest.warns(UserWarning, match="replaced by their median radius"):
         res = pipeline.from_labelmap(net.labelmap(), cfg={"implausible_radius": "median"})
     (v,) = res.vessels
-    assert v["qc_flags"] == "taper_2x;profile_2x;radius_median"
-    assert v["r_proximal_mm"] == v["r_distal_mm"] == v["r_median_mm"]
-    assert v["r_median_mm"] == pytest.approx(math.sqrt(2.4 * 0.8), rel=0.05)
-    assert v["taper_k_per_cm"] == 0.0
+    assert v.qc_flags == "taper_2x;profile_2x;radius_median"
+    assert v.r_proximal_mm == v.r_distal_mm == v.r_median_mm
+    assert v.r_median_mm == pytest.approx(math.sqrt(2.4 * 0.8), rel=0.05)
+    assert v.taper_k_per_cm == 0.0
     assert any("V1 [taper_2x, profile_2x]" in w for w in res.warnings)

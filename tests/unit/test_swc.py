@@ -19,6 +19,7 @@ import pytest
 
 from cow_pipeline.errors import InputError
 from cow_pipeline.geometry import extract, radius_qc, run_geometry
+from cow_pipeline.geometry.records import MeasuredVessel
 from cow_pipeline.geometry.swc import fit_taper, from_swc, radius_step
 from cow_pipeline.io.network_json import read_network
 from cow_pipeline.io.swc import read_swc
@@ -74,7 +75,7 @@ def _quiet(fn, *a, **k):
 
 
 def _by_length(res):
-    return sorted(res.vessels, key=lambda v: -v["length_mm"])
+    return sorted(res.vessels, key=lambda v: -v.length_mm)
 
 
 @pytest.mark.parametrize("dup", [False, True], ids=["standard", "duplicated-branch-points"])
@@ -82,19 +83,19 @@ def test_y_tree_gives_exactly_that_network(tmp_path, dup):
     tree = read_swc(_y_tree(dup).write(tmp_path / "y.swc"))
     assert radius_step(tree.radius, tree.xyz) == 0.0  # continuous radii: the QC as for segmentations
     res = _quiet(from_swc, tree)
-    kinds = sorted(n["kind"] for n in res.nodes)
+    kinds = sorted(n.kind for n in res.nodes)
     assert kinds == ["inlet", "junction", "outlet", "outlet"]
     trunk, c1, c2 = _by_length(res)
-    assert trunk["length_mm"] == pytest.approx(40.0, abs=1e-9)
-    assert c1["length_mm"] == pytest.approx(30.0, abs=1e-9) and c2["length_mm"] == pytest.approx(30.0, abs=1e-9)
-    inlet = next(n["id"] for n in res.nodes if n["kind"] == "inlet")
-    assert trunk["from"] == inlet and c1["from"] == c2["from"] == trunk["to"]  # oriented from the inlet
-    assert np.allclose(res.nodes[0]["xyz_mm"], [0, 0, 0])
+    assert trunk.length_mm == pytest.approx(40.0, abs=1e-9)
+    assert c1.length_mm == pytest.approx(30.0, abs=1e-9) and c2.length_mm == pytest.approx(30.0, abs=1e-9)
+    inlet = next(n.id for n in res.nodes if n.kind == "inlet")
+    assert trunk.from_node == inlet and c1.from_node == c2.from_node == trunk.to_node  # oriented from the inlet
+    assert np.allclose(res.nodes[0].xyz_mm, [0, 0, 0])
     for v, r in ((trunk, 2.0), (c1, 1.3), (c2, 1.3)):
-        assert v["r_proximal_mm"] == pytest.approx(r, rel=1e-9) and v["r_distal_mm"] == pytest.approx(r, rel=1e-9)
-        assert v["taper_k_per_cm"] == 0.0 and v["qc_flags"] == ""
-        assert len(v["_xyz"]) == len({tuple(p) for p in np.round(v["_xyz"], 9)})  # no duplicated point left
-    assert len({v["name"] for v in res.vessels}) == 3
+        assert v.r_proximal_mm == pytest.approx(r, rel=1e-9) and v.r_distal_mm == pytest.approx(r, rel=1e-9)
+        assert v.taper_k_per_cm == 0.0 and v.qc_flags == ""
+        assert len(v.centerline_mm) == len({tuple(p) for p in np.round(v.centerline_mm, 9)})  # no duplicated point left
+    assert len({v.name for v in res.vessels}) == 3
 
 
 def test_root_inside_a_trunk_is_no_node(tmp_path):
@@ -109,9 +110,9 @@ def test_root_inside_a_trunk_is_no_node(tmp_path):
     res = _quiet(from_swc, read_swc(t.write(tmp_path / "r.swc")))
     assert len(res.vessels) == 3
     trunk = _by_length(res)[0]
-    assert trunk["length_mm"] == pytest.approx(40.0, abs=1e-9)
-    inlet = next(n for n in res.nodes if n["kind"] == "inlet")
-    assert np.allclose(inlet["xyz_mm"], [0, 0, 0]) and trunk["from"] == inlet["id"]
+    assert trunk.length_mm == pytest.approx(40.0, abs=1e-9)
+    inlet = next(n for n in res.nodes if n.kind == "inlet")
+    assert np.allclose(inlet.xyz_mm, [0, 0, 0]) and trunk.from_node == inlet.id
 
 
 def test_quantised_exponential_taper_is_recovered(tmp_path):
@@ -139,10 +140,10 @@ def test_quantised_exponential_taper_is_recovered(tmp_path):
     tol_rp = 3 * 2 * sigma / math.sqrt(npts)
     r_mean = rp * (1 - math.exp(-k * L)) / (k * L)
     tol_k = 3 * sigma * math.sqrt(12.0 / npts) / L / r_mean
-    assert v["r_proximal_mm"] == pytest.approx(rp, abs=tol_rp)
-    assert v["taper_k_per_cm"] / 10.0 == pytest.approx(k, abs=tol_k)
-    assert v["r_distal_mm"] == pytest.approx(rp * math.exp(-k * L), abs=tol_rp)
-    assert v["qc_flags"] == ""
+    assert v.r_proximal_mm == pytest.approx(rp, abs=tol_rp)
+    assert v.taper_k_per_cm / 10.0 == pytest.approx(k, abs=tol_k)
+    assert v.r_distal_mm == pytest.approx(rp * math.exp(-k * L), abs=tol_rp)
+    assert v.qc_flags == ""
 
 
 def test_fit_without_rounding_is_exact():
@@ -214,8 +215,8 @@ def _labels_at(res, transform=lambda p: p):
                     "R-PCA": (20, -80, 10), "L-PCA": (-20, -80, 10), "R-ICA": (15, 5, -60), "L-ICA": (-15, 5, -60),
                     "BA": (0, -15, -50)}.items():
         q = transform(np.asarray(p, float))
-        v = min(res.vessels, key=lambda v: float(np.min(np.linalg.norm(v["_xyz"] - q, axis=1))))
-        out[name] = v["label"]
+        v = min(res.vessels, key=lambda v: float(np.min(np.linalg.norm(v.centerline_mm - q, axis=1))))
+        out[name] = v.label
     return out
 
 
@@ -230,15 +231,15 @@ def test_territories_inlets_and_labels_from_the_coordinates(tmp_path, frame):
     assert {r["code"]: r["territory"] for r in res.info["territory_codes"]} == CODES
     assert _labels_at(res, tf) == {k: k for k in ("R-MCA", "L-MCA", "R-ACA", "L-ACA", "R-PCA", "L-PCA", "R-ICA",
                                                    "L-ICA", "BA")}
-    inlets = [n for n in res.nodes if n["kind"] == "inlet"]
+    inlets = [n for n in res.nodes if n.kind == "inlet"]
     assert len(inlets) == 3
     assert sorted(i["label"] for i in res.info["inlets"]) == ["BA", "L-ICA", "R-ICA"]
     # the two comm arteries and the P1s are "CoW"; names are unique and numbered per label
-    assert sum(v["label"] == "CoW" for v in res.vessels) == 4  # the two PComms and the two P1s
-    names = [v["name"] for v in res.vessels]
+    assert sum(v.label == "CoW" for v in res.vessels) == 4  # the two PComms and the two P1s
+    names = [v.name for v in res.vessels]
     assert len(set(names)) == len(names) and "R-ICA" in names and "R-MCA-1" in names
     for v in res.vessels:
-        assert v["territory"] == (v["label"] if v["label"] in CODES.values() else "")
+        assert v.territory == (v.label if v.label in CODES.values() else "")
     assert np.allclose(res.info["frame"]["right"], tf(np.array([1.0, 0, 0])) - tf(np.zeros(3)), atol=0.15)
 
 
@@ -256,11 +257,11 @@ def test_inlet_points_are_all_honoured(tmp_path):
     path = t.write(tmp_path / "cow.swc")
     pts = [[15, 5, -59], [0, -15, -49], [-15, 5, -58]]
     res = _quiet(from_swc, read_swc(path), cfg={"inlets": pts})
-    got = sorted(tuple(n["xyz_mm"]) for n in res.nodes if n["kind"] == "inlet")
+    got = sorted(tuple(n.xyz_mm) for n in res.nodes if n.kind == "inlet")
     assert got == sorted([(15.0, 5.0, -60.0), (0.0, -15.0, -50.0), (-15.0, 5.0, -60.0)])
     # four given points give four inlets (one at an MCA end)
     res4 = _quiet(from_swc, read_swc(path), cfg={"inlets": pts + [[80, 25, 30]]})
-    assert sum(n["kind"] == "inlet" for n in res4.nodes) == 4
+    assert sum(n.kind == "inlet" for n in res4.nodes) == 4
     with pytest.raises(InputError, match=r"inlets\[1\]"):
         from_swc(read_swc(path), cfg={"inlets": [[15, 5, -59], [15, 5, -61]]})  # both nearest one end
     res2 = _quiet(from_swc, read_swc(path), cfg={"inlets": ["R-ICA", "BA"]})
@@ -285,10 +286,10 @@ def test_qc_fires_on_a_child_three_times_its_parent(tmp_path):
     whatever the rounding (1.86 - q/2 > 1.1 (0.62 + q/2)): above_parent. Equal steps: no flag."""
     res = _parent_child(tmp_path, 0.62, 1.86)
     assert res.info["radius_step_mm"] == pytest.approx(Q)
-    flagged = {v["name"]: v["qc_flags"] for v in res.vessels if v["qc_flags"]}
+    flagged = {v.name: v.qc_flags for v in res.vessels if v.qc_flags}
     assert list(flagged.values()) == ["above_parent"]
-    assert next(v for v in res.vessels if v["qc_flags"])["r_median_mm"] == pytest.approx(1.86)
-    assert _parent_child(tmp_path, 0.62, 0.62).vessels[0]["qc_flags"] == ""
+    assert next(v for v in res.vessels if v.qc_flags).r_median_mm == pytest.approx(1.86)
+    assert _parent_child(tmp_path, 0.62, 0.62).vessels[0].qc_flags == ""
 
 
 def test_qc_taper_resolution(tmp_path):
@@ -299,9 +300,10 @@ def test_qc_taper_resolution(tmp_path):
     k = math.log(4.0) / 40.0
     t.line(root, (0.0, 0.0, 40.0), 40, lambda s: Q * round(2.48 * math.exp(-k * s) / Q))
     (v,) = _quiet(from_swc, read_swc(t.write(tmp_path / "t4.swc"))).vessels
-    assert "taper_2x" in v["qc_flags"]
-    plain = [{"name": "a", "from": "n1", "to": "n2", "r_proximal_mm": 1.0, "r_distal_mm": 0.45, "length_mm": 10,
-              "taper_k_per_cm": 0.8, "r_median_mm": 0.7}]
+    assert "taper_2x" in v.qc_flags
+    plain = [MeasuredVessel(name="a", from_node="n1", to_node="n2", r_proximal_mm=1.0, r_distal_mm=0.45,
+                            length_mm=10, taper_k_per_cm=0.8, r_median_mm=0.7, r_mean_mm=0.7, tortuosity=0.0,
+                            source="test", centerline_mm=np.zeros((2, 3)), radius_mm=np.array([1.0, 0.45]))]
     assert [c for c, _ in radius_qc.flags_of(plain)["a"]] == ["taper_2x"]
     assert "a" not in radius_qc.flags_of(plain, resolution_mm=0.31)
 
@@ -311,12 +313,12 @@ def test_network_json_and_csv(tmp_path):
     _quiet(run_geometry, path, tmp_path / "out", qc=False)
     net = read_network(tmp_path / "out" / "network.json")
     res = _quiet(from_swc, read_swc(path))
-    by_name = {v["name"]: v for v in res.vessels}
+    by_name = {v.name: v for v in res.vessels}
     for v in net["vessels"]:
         cl = np.asarray(v["centerline_mm"])
-        assert cl.shape == by_name[v["name"]]["_xyz"].shape
-        assert np.allclose(cl, by_name[v["name"]]["_xyz"], atol=0.005 + 1e-9)
-        assert v["territory"] == by_name[v["name"]]["territory"]
+        assert cl.shape == by_name[v["name"]].centerline_mm.shape
+        assert np.allclose(cl, by_name[v["name"]].centerline_mm, atol=0.005 + 1e-9)
+        assert v["territory"] == by_name[v["name"]].territory
     header = (tmp_path / "out" / "vessels.csv").read_text().splitlines()[0].split(",")
     assert "territory" in header and "centerline_mm" not in header
     assert net["frame"]["superior"] and net["units"]["coordinates"].startswith("SWC file frame")

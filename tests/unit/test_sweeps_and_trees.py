@@ -11,8 +11,9 @@ import pytest
 import yaml
 
 from cow_pipeline.analysis.tables import scenario_order
-from cow_pipeline.cases import _auto_outlets, build_cases, network_from_rows
+from cow_pipeline.cases import _auto_outlets, build_cases
 from cow_pipeline.cli import main
+from cow_pipeline.io.vessel_table import NetworkSpec, VesselSpec
 from cow_pipeline.network import Blood, Friction, Wall
 from cow_pipeline.physics.boundary import BoundaryContext, FlowInlet
 from cow_pipeline.physics.inflow import PeriodicWaveform
@@ -145,9 +146,10 @@ def test_bad_trees_are_refused(tmp_path, capsys, tree, words):
 
 def test_outlets_auto_splits_a_total_resistance_and_compliance(tmp_path):
     """Trees or Windkessels from a total peripheral R and C: in parallel they give back R_total and C_total."""
-    rows = [{"name": f"v{i}", "from": "in" if i == 0 else "j", "to": "j" if i == 0 else f"out{i}", "length_cm": 2.0,
-             "r_proximal_cm": r, "r_distal_cm": r} for i, r in enumerate((0.3, 0.2, 0.15, 0.1))]
-    net = network_from_rows(rows, wall=Wall(), friction=Friction(), source="test")
+    spec = NetworkSpec.from_vessels(
+        VesselSpec(name=f"v{i}", from_node="in" if i == 0 else "j", to_node="j" if i == 0 else f"out{i}",
+                   length_mm=20.0, r_proximal_mm=r, r_distal_mm=r) for i, r in enumerate((3.0, 2.0, 1.5, 1.0)))
+    net = spec.to_network(wall=Wall(), friction=Friction(), source="test")
     inlet = FlowInlet(node="in", waveform=PeriodicWaveform.fourier(1.0, [5.0], []))
     ctx = BoundaryContext(rho_g_cm3=1.06, mu_g_cm_s=0.0488, period_s=1.0)
     R_total, C_total = 2.0e4, 1.0e-4
@@ -166,11 +168,11 @@ def test_outlets_auto_splits_a_total_resistance_and_compliance(tmp_path):
 def test_outlets_auto_splits_each_separate_system_by_its_own_inflow():
     """Two separate systems (a segmentation in pieces): each system's outlets carry its own inflow, so every
     outlet sits at the target mean pressure."""
-    rows = [{"name": "a", "from": "in1", "to": "j1", "length_cm": 2.0, "r_proximal_cm": 0.2, "r_distal_cm": 0.2},
-            {"name": "a1", "from": "j1", "to": "o1", "length_cm": 2.0, "r_proximal_cm": 0.15, "r_distal_cm": 0.15},
-            {"name": "a2", "from": "j1", "to": "o2", "length_cm": 2.0, "r_proximal_cm": 0.1, "r_distal_cm": 0.1},
-            {"name": "b", "from": "in2", "to": "o3", "length_cm": 2.0, "r_proximal_cm": 0.2, "r_distal_cm": 0.2}]
-    net = network_from_rows(rows, wall=Wall(), friction=Friction(), source="test")
+    spec = NetworkSpec.from_vessels([VesselSpec("a", "in1", "j1", 20.0, 2.0, 2.0),
+                                     VesselSpec("a1", "j1", "o1", 20.0, 1.5, 1.5),
+                                     VesselSpec("a2", "j1", "o2", 20.0, 1.0, 1.0),
+                                     VesselSpec("b", "in2", "o3", 20.0, 2.0, 2.0)])
+    net = spec.to_network(wall=Wall(), friction=Friction(), source="test")
     inlets = [FlowInlet(node="in1", waveform=PeriodicWaveform.fourier(1.0, [4.0], [])),
               FlowInlet(node="in2", waveform=PeriodicWaveform.fourier(1.0, [1.0], []))]
     ctx = BoundaryContext(rho_g_cm3=1.06, mu_g_cm_s=0.0488, period_s=1.0)

@@ -11,8 +11,17 @@ import warnings
 from pathlib import Path
 
 from ..errors import InputError
+from ..io.centerlines import read_centerline_polydata, read_markups_curves, read_properties_table
+from ..io.labelmap import is_labelmap_path, read_labelmap
+from ..io.network_json import network_dict, read_network, read_network_spec, write_network
+from ..io.surface import read_surface
+from ..io.swc import read_swc
 from ..io.yamlfile import read_yaml
 from ..params import Param, parse_block
+from . import pipeline
+from .qc import network_schematic_png, render_qc
+from .records import MeasuredNetwork, quiet_vtk
+from .swc import from_swc, qc_png
 
 __all__ = ["run_geometry", "extract"]
 
@@ -34,17 +43,6 @@ GEOMETRY_OPTIONS_SPEC = (
 
 # vtk 9.6's numpy_support sets ndarray.shape, which numpy >= 2.5 deprecates; harmless, and not ours to fix
 warnings.filterwarnings("ignore", message="Setting the shape on a NumPy array", category=DeprecationWarning)
-
-
-def _quiet_vtk() -> None:
-    """VTK and VMTK print warnings to stderr (degenerate triangles, Delaunay quality); the stage
-    reports what matters itself."""
-    try:
-        import vtk
-
-        vtk.vtkObject.GlobalWarningDisplayOff()
-    except ImportError:  # pragma: no cover - vtk is a dependency of the stage
-        pass
 
 
 def _read_patient(patient_yaml) -> dict:
@@ -83,15 +81,10 @@ def _is_table(path: Path) -> str | None:
                      source=str(path))
 
 
-def extract(input_path, *, patient_yaml=None):
-    """Read any accepted input and return (network dict, pipeline.Result or None)."""
-    from ..io.centerlines import read_centerline_polydata, read_markups_curves, read_properties_table
-    from ..io.labelmap import is_labelmap_path, read_labelmap
-    from ..io.network_json import network_dict, read_vessel_table
-    from ..io.surface import read_surface
-    from . import pipeline
-
-    _quiet_vtk()
+def extract(input_path, *, patient_yaml=None) -> tuple[dict, MeasuredNetwork | None]:
+    """Read any accepted input and return (network dict, the MeasuredNetwork, or None for an input that
+    is a network already: network.json, a vessel table, a Slicer properties table)."""
+    quiet_vtk()
     path = Path(input_path)
     cfg = _read_patient(patient_yaml)
     if not path.exists():
@@ -104,30 +97,28 @@ def extract(input_path, *, patient_yaml=None):
     elif is_labelmap_path(path):
         res = pipeline.from_labelmap(read_labelmap(path), cfg=cfg)
     elif name.endswith(".swc"):
-        from ..io.swc import read_swc
-        from .swc import from_swc
-
         res = from_swc(read_swc(path), cfg=cfg)
     elif name.endswith(".json"):
-        from ..io.network_json import read_network
-
         return read_network(path), None
     elif (kind := _is_table(path)) is not None:
-        net = read_properties_table(path) if kind == "slicer_table" else read_vessel_table(path)
-        return net, None
+        if kind == "slicer_table":
+            return read_properties_table(path), None
+        nodes, vessels = read_network_spec(path, kind="vessel_table").network_rows()
+        return network_dict(nodes, vessels, source=path.name), None
     elif path.suffix.lower() in (".vtp", ".vtk") and _has_lines_only(path):
         paths = read_centerline_polydata(path)
         res = pipeline.from_centerlines(paths, source=str(path), src_tag="centerlines", cfg=cfg)
     else:
         surf = read_surface(path)
         res = pipeline.from_surface(surf, source=str(path), cfg=cfg)
-    net = network_dict(res.nodes, res.vessels, source=path.name, warnings=res.warnings, patient=cfg.get("patient"),
+    net = network_dict(res.node_rows(), res.vessel_rows(), source=path.name, warnings=res.warnings,
+                       patient=cfg.get("patient"),
                        coordinates=res.info.get("coordinates", "LPS mm"), frame=res.info.get("frame"))
     return net, res
 
 
 def _has_lines_only(path: Path) -> bool:
-    import vtk
+    import vtk  # deferred: VTK takes a second to import; only .vtp/.vtk inputs need it
 
     if path.stat().st_size == 0:
         raise InputError("the file is empty (0 bytes)", source=str(path))
@@ -140,18 +131,12 @@ def _has_lines_only(path: Path) -> bool:
 
 def run_geometry(input_path, out_dir, *, patient_yaml=None, qc: bool = True) -> None:
     """The `cow-pipeline geometry INPUT --out DIR` stage. Raises InputError for bad input (nothing written)."""
-    from ..io.network_json import write_network
-
     out_dir = Path(out_dir)
     net, res = extract(input_path, patient_yaml=patient_yaml)
     png_problem = None
     if qc:
-        from .qc import network_schematic_png, render_qc
-
         _mk(out_dir)
         if res is not None and res.info.get("input") == "swc":  # a tree, no surface: projections by territory
-            from .swc import qc_png
-
             png_problem = qc_png(res, out_dir / "qc.png", title=Path(input_path).name)
         elif res is not None:
             png_problem = render_qc(res.surface, res.vessels, out_dir / "qc.png")

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..io.centerlines import CenterlinePath as Path  # the path of a centerline, as every reader gives it
+from ..io.surface import points_array, set_points, triangles_array
 
 
 def resample(xyz: np.ndarray, r: np.ndarray, ds: float):
@@ -39,9 +40,7 @@ def _jittered(surface, rel: float):
     ("Degenerate descent detected. Target not reached."). The seeded jitter removes the degeneracy,
     changes radii by about 1e-3 edge lengths and keeps runs repeatable.
     """
-    import vtk
-
-    from ..io.surface import points_array, set_points, triangles_array
+    import vtk  # deferred: VTK takes a second to import; only the VMTK runs need it
 
     out = vtk.vtkPolyData()
     out.DeepCopy(surface)
@@ -69,9 +68,9 @@ class VmtkCenterlines:
         self._poles = None
 
     def run(self, source_id: int, target_ids: list[int], *, append_end_points: bool = True) -> list[Path]:
-        import vtk
-        from vmtk import vtkvmtk
-        from vtk.util.numpy_support import vtk_to_numpy
+        import vtk  # deferred: VTK and VMTK take seconds to import; only the VMTK runs need them
+        from vmtk import vtkvmtk  # deferred: as vtk
+        from vtk.util.numpy_support import vtk_to_numpy  # deferred: as vtk
 
         src = vtk.vtkIdList()
         src.InsertNextId(int(source_id))

@@ -13,7 +13,11 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
+
+from ..io.surface import points_array
 
 
 @dataclass
@@ -31,8 +35,8 @@ _OFFSETS = np.array([(dz, dy, dx) for dz in (-1, 0, 1) for dy in (-1, 0, 1) for 
 
 def voxelize(surface, spacing_mm: float):
     """Binary mask (z, y, x) of a closed surface, with index->mm affine (4x4), spacing isotropic."""
-    import vtk
-    from vtk.util.numpy_support import vtk_to_numpy
+    import vtk  # deferred: VTK takes a second to import; only closed surfaces are voxelised
+    from vtk.util.numpy_support import vtk_to_numpy  # deferred: as vtk
 
     b = np.array(surface.GetBounds()).reshape(3, 2)
     origin = b[:, 0] - 2 * spacing_mm
@@ -62,6 +66,22 @@ def voxelize(surface, spacing_mm: float):
     return arr.astype(bool), aff
 
 
+@dataclass
+class VoxelGraph:
+    """The mask's voxels as a graph for geodesic paths: `mm` (n, 3) voxel centres in mm, `r_vox` (n,)
+    the distance to the background (mm, the lumen radius there), `local` (n,) the largest radius within
+    1.5 radii (mm), `weights` the sparse (n, n) matrix of 26-neighbour steps in mm times the centring
+    penalty, `spacing` (x, y, z) mm, `edt` the distance transform on the mask's grid (mm)."""
+
+    vox: np.ndarray
+    mm: np.ndarray
+    r_vox: np.ndarray
+    local: np.ndarray
+    weights: object
+    spacing: np.ndarray
+    edt: np.ndarray
+
+
 def mask_ends(mask: np.ndarray, affine: np.ndarray, *, spur_factor: float = 1.5):
     """Vessel ends of a mask: list of (end point mm, outward axis direction (unit), radius mm).
 
@@ -74,14 +94,22 @@ def mask_ends(mask: np.ndarray, affine: np.ndarray, *, spur_factor: float = 1.5)
     where the two fronts of a loop meet. Deterministic; no thinning (scikit-image's 3-D
     skeletonize deletes straight tubes of even voxel diameter outright).
     """
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import dijkstra
+    vg = _voxel_graph(mask, affine)
+    if vg is None:
+        sp = np.linalg.norm(affine[:3, :3], axis=0)
+        return [], ndimage.distance_transform_edt(mask, sampling=(sp[2], sp[1], sp[0]))
+    tree = cKDTree(vg.mm)
+    ends = _geodesic_ends(vg, tree, spur_factor)
+    return [_end_axis(vg, tree, e) for e in dict.fromkeys(ends)], vg.edt
 
+
+def _voxel_graph(mask: np.ndarray, affine: np.ndarray) -> VoxelGraph | None:
+    """The VoxelGraph of a mask (index -> mm `affine`); None for fewer than two voxels."""
     sp = np.linalg.norm(affine[:3, :3], axis=0)
     edt = ndimage.distance_transform_edt(mask, sampling=(sp[2], sp[1], sp[0]))
     vox = np.argwhere(mask)
     if len(vox) < 2:
-        return [], edt
+        return None
     mm = vox[:, ::-1].astype(float) @ affine[:3, :3].T + affine[:3, 3]
     lin = np.full(mask.shape, -1, dtype=np.int64)
     lin[tuple(vox.T)] = np.arange(len(vox))
@@ -106,19 +134,29 @@ def mask_ends(mask: np.ndarray, affine: np.ndarray, *, spur_factor: float = 1.5)
     pen = 1.0 + 20.0 * (1.0 - r_vox / np.maximum(local, 1e-9)) ** 2
     w = w * 0.5 * (pen[rows] + pen[cols])
     A = coo_matrix((w, (rows, cols)), shape=(len(vox), len(vox))).tocsr()
-    d0 = dijkstra(A, directed=False, indices=0)
+    return VoxelGraph(vox=vox, mm=mm, r_vox=r_vox, local=local, weights=A, spacing=sp, edt=edt)
+
+
+def _geodesic_ends(vg: VoxelGraph, tree: cKDTree, spur_factor: float) -> list[int]:
+    """Voxel indices of the vessel ends, the root first (mask_ends)."""
+    mm, r_vox, local, sp = vg.mm, vg.r_vox, vg.local, vg.spacing
+    d0 = dijkstra(vg.weights, directed=False, indices=0)
     d0[~np.isfinite(d0)] = -1
     root = int(np.argmax(d0))
-    dist, pred = dijkstra(A, directed=False, indices=root, return_predecessors=True)
+    dist, pred = dijkstra(vg.weights, directed=False, indices=root, return_predecessors=True)
     reach = np.isfinite(dist)
     covered = ~reach
-    tree = cKDTree(mm)
     ends = [root]
 
-    def cover(path):
-        rad = 1.0 * local[path] + 1.5 * sp.max()
-        for p, rr in zip(mm[path], rad):
-            covered[tree.query_ball_point(p, rr)] = True
+    def to_root(c, stop_at_covered):
+        path = [int(c)]
+        j = int(c)
+        while j != root and not (stop_at_covered and covered[j]):
+            j = int(pred[j])
+            if j < 0:
+                break
+            path.append(j)
+        return path
 
     order = np.argsort(-np.where(reach, dist, -1), kind="stable")
     accepted: list[int] = []  # voxels of accepted paths (the traced centerlines)
@@ -126,13 +164,7 @@ def mask_ends(mask: np.ndarray, affine: np.ndarray, *, spur_factor: float = 1.5)
     for c in order:
         if covered[c] or not reach[c]:
             continue
-        path = [int(c)]
-        j = int(c)
-        while j != root and not covered[j]:
-            j = int(pred[j])
-            if j < 0:
-                break
-            path.append(j)
+        path = to_root(c, True)
         if acc_tree is None:
             ok = True  # the first path: root to the farthest voxel
         else:
@@ -142,48 +174,43 @@ def mask_ends(mask: np.ndarray, affine: np.ndarray, *, spur_factor: float = 1.5)
             ok = dq - float(r_vox[q]) >= spur_factor * max(float(local[c]), float(r_vox[q]) * 0.5, sp.max())
         if ok:
             ends.append(int(c))
-            full = [int(c)]
-            j = int(c)
-            while j != root:
-                j = int(pred[j])
-                if j < 0:
-                    break
-                full.append(j)
-            accepted.extend(full)
+            accepted.extend(to_root(c, False))
             acc_tree = cKDTree(mm[np.array(accepted)])
-        cover(np.array(path))
+        # cover the path's tube
+        for p, rr in zip(mm[path], 1.0 * local[path] + 1.5 * sp.max()):
+            covered[tree.query_ball_point(p, rr)] = True
         if covered.all():
             break
-    out = []
-    for e in dict.fromkeys(ends):
-        # the vessel's end region: the part of the mask within 3 local radii of the end voxel that is
-        # connected to it inside that ball; its principal axis is the vessel's direction at the end
-        R = 3.0 * max(float(local[e]), sp.max())
-        idx = np.asarray(tree.query_ball_point(mm[e], R), dtype=int)
-        sub = vox[idx]
-        lo = sub.min(axis=0)
-        crop = np.zeros(sub.max(axis=0) - lo + 1, bool)
-        crop[tuple((sub - lo).T)] = True
-        lab, _ = ndimage.label(crop, structure=np.ones((3, 3, 3)))
-        keep = lab[tuple((sub - lo).T)] == lab[tuple(vox[e] - lo)]
-        near = idx[keep]
-        pts = mm[near]
-        c = pts.mean(axis=0)
-        d = np.zeros(3)
-        if len(pts) >= 3:
-            _, _, vt = np.linalg.svd(pts - c, full_matrices=False)
-            d = vt[0] if vt[0] @ (mm[e] - c) >= 0 else -vt[0]
-        out.append((c, d, float(np.max(r_vox[near]))))
-    return out, edt
+    return ends
+
+
+def _end_axis(vg: VoxelGraph, tree: cKDTree, e: int) -> tuple[np.ndarray, np.ndarray, float]:
+    """(centre mm, outward unit axis, radius mm) of the vessel end at voxel e: the part of the mask
+    within 3 local radii of the end voxel that is connected to it inside that ball; its principal
+    axis is the vessel's direction at the end."""
+    vox, mm, sp = vg.vox, vg.mm, vg.spacing
+    R = 3.0 * max(float(vg.local[e]), sp.max())
+    idx = np.asarray(tree.query_ball_point(mm[e], R), dtype=int)
+    sub = vox[idx]
+    lo = sub.min(axis=0)
+    crop = np.zeros(sub.max(axis=0) - lo + 1, bool)
+    crop[tuple((sub - lo).T)] = True
+    lab, _ = ndimage.label(crop, structure=np.ones((3, 3, 3)))
+    keep = lab[tuple((sub - lo).T)] == lab[tuple(vox[e] - lo)]
+    near = idx[keep]
+    pts = mm[near]
+    c = pts.mean(axis=0)
+    d = np.zeros(3)
+    if len(pts) >= 3:
+        _, _, vt = np.linalg.svd(pts - c, full_matrices=False)
+        d = vt[0] if vt[0] @ (mm[e] - c) >= 0 else -vt[0]
+    return c, d, float(np.max(vg.r_vox[near]))
 
 
 def find_endpoints(surface, mask: np.ndarray, affine: np.ndarray, *, labels: np.ndarray | None = None,
                    components: np.ndarray | None = None) -> list[Endpoint]:
     """Endpoints (seed ids on `surface`) of the vessel mask. `labels`, `components`: same grid."""
-    import vtk
-    from scipy.spatial import cKDTree
-
-    from ..io.surface import points_array
+    import vtk  # deferred: VTK takes a second to import; only the stages that run VTK need it
 
     ends, _ = mask_ends(mask, affine)
     pts = points_array(surface)

@@ -17,8 +17,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import networkx as nx
 import numpy as np
 from scipy.spatial import cKDTree
+
+from .centerlines import resample
 
 
 @dataclass
@@ -265,8 +268,6 @@ class CenterlineGraph:
 
     def cycle_rank(self) -> int:
         """Independent loops: E - V + C."""
-        import networkx as nx
-
         g = nx.MultiGraph()
         g.add_nodes_from(self.nodes)
         for e in self.edges.values():
@@ -280,8 +281,7 @@ class CenterlineGraph:
 
 
 def build_graph(paths, ds: float) -> CenterlineGraph:
-    from .centerlines import resample
-
+    """The graph of centerline paths (each resampled to step ds, mm), merged in the order given."""
     g = CenterlineGraph()
     for p in paths:
         xyz, r = resample(p.xyz, p.r, ds)

@@ -12,9 +12,11 @@ are named V1, V2, ... in order of distance from the inlet, which is stable run t
 
 from __future__ import annotations
 
+import networkx as nx
 import numpy as np
 
-from ..io.labelmap import TOPCOW_LABELS
+from ..anatomy import TOPCOW_SEGMENTS
+from .records import MeasuredVessel
 
 
 def point_labels(lm, xyz: np.ndarray, min_run: int) -> np.ndarray:
@@ -94,68 +96,61 @@ def split_by_labels(graph, lm, ds: float, *, overflow: float = 3.0, protect=(8, 
     return labels
 
 
-def topcow_names(vessels: list[dict]) -> None:
-    """Set 'name' for vessels with TopCoW 'label' (dicts with from, to, label, dist)."""
-    import networkx as nx
-
-    by_label: dict[str, list[dict]] = {}
+def topcow_names(vessels: list[MeasuredVessel]) -> None:
+    """Set the name of every vessel from its TopCoW label (vessels with from_node, to_node, label, system,
+    dist_mm): the ACA and PCA labels split into their segments at the communicating artery
+    (anatomy.TOPCOW_SEGMENTS), every other label its own name, numbered where it spans several vessels."""
+    by_label: dict[str, list[MeasuredVessel]] = {}
     for v in vessels:
-        by_label.setdefault(v["label"], []).append(v)
+        by_label.setdefault(v.label, []).append(v)
 
     def node_of(label_a, label_b):
         """Nodes shared by a vessel of label_a and one of label_b."""
-        na = {n for v in by_label.get(label_a, []) for n in (v["from"], v["to"])}
-        nb = {n for v in by_label.get(label_b, []) for n in (v["from"], v["to"])}
+        na = {n for v in by_label.get(label_a, []) for n in (v.from_node, v.to_node)}
+        nb = {n for v in by_label.get(label_b, []) for n in (v.from_node, v.to_node)}
         return na & nb
 
     named = set()
-    for side in ("R", "L"):
-        for seg_label, comm, start_label, p1, p2 in (
-            (f"{side}-ACA", "AComm", f"{side}-ICA", f"{side}-A1", f"{side}-A2"),
-            (f"{side}-PCA", f"{side}-PComm", "BA", f"{side}-P1", f"{side}-P2"),
-        ):
-            segs = by_label.get(seg_label, [])
-            if not segs:
-                continue
-            comm_nodes = node_of(seg_label, comm)
-            start_nodes = node_of(seg_label, start_label)
-            if comm_nodes and not start_nodes:
-                _number(segs, p2)  # no first segment (e.g. absent A1, fetal PCA): all distal
-                named.update(id(v) for v in segs)
-                continue
-            if not comm_nodes or not start_nodes:
-                _number(segs, seg_label)
-                named.update(id(v) for v in segs)
-                continue
-            g = nx.Graph()
-            for v in segs:
-                g.add_edge(v["from"], v["to"], v=v)
-            proximal = set()
-            for s in start_nodes:
-                for c in comm_nodes:
-                    if s in g and c in g and nx.has_path(g, s, c):
-                        path = nx.shortest_path(g, s, c)
-                        for u, w in zip(path[:-1], path[1:]):
-                            proximal.add(id(g.edges[u, w]["v"]))
-            first = [v for v in segs if id(v) in proximal]
-            rest = [v for v in segs if id(v) not in proximal]
-            _number(first, p1)
-            _number(rest, p2)
-            named.update(id(v) for v in segs)
+    for seg_label, comm, start_label, p1, p2 in TOPCOW_SEGMENTS:
+        segs = by_label.get(seg_label, [])
+        if not segs:
+            continue
+        comm_nodes = node_of(seg_label, comm)
+        start_nodes = node_of(seg_label, start_label)
+        if comm_nodes and not start_nodes:
+            _number(segs, p2)  # no first segment (e.g. absent A1, fetal PCA): all distal
+        elif not comm_nodes or not start_nodes:
+            _number(segs, seg_label)
+        else:
+            proximal = _between(segs, start_nodes, comm_nodes)
+            _number([v for v in segs if id(v) in proximal], p1)
+            _number([v for v in segs if id(v) not in proximal], p2)
+        named.update(id(v) for v in segs)
     for label, vs in by_label.items():
         todo = [v for v in vs if id(v) not in named]
         if todo:
             _number(todo, label if label else "V")
 
 
-def _number(vs: list[dict], base: str) -> None:
-    vs.sort(key=lambda v: (v.get("system", 0), v["dist"], v["from"], v["to"]))
+def _between(segs: list[MeasuredVessel], start_nodes: set, comm_nodes: set) -> set[int]:
+    """ids of the vessels on the shortest paths (vessel count) from a start node to a comm node."""
+    g = nx.Graph()
+    for v in segs:
+        g.add_edge(v.from_node, v.to_node, v=v)
+    proximal = set()
+    for s in start_nodes:
+        for c in comm_nodes:
+            if s in g and c in g and nx.has_path(g, s, c):
+                path = nx.shortest_path(g, s, c)
+                for u, w in zip(path[:-1], path[1:]):
+                    proximal.add(id(g.edges[u, w]["v"]))
+    return proximal
+
+
+def _number(vs: list[MeasuredVessel], base: str) -> None:
+    vs.sort(key=lambda v: (v.system, v.dist_mm, v.from_node, v.to_node))
     if len(vs) == 1:
-        vs[0]["name"] = base
+        vs[0].name = base
     else:
         for i, v in enumerate(vs, 1):
-            v["name"] = f"{base}-{i}"
-
-
-def label_name(label_id: int) -> str:
-    return TOPCOW_LABELS.get(int(label_id), "")
+            v.name = f"{base}-{i}"

@@ -11,41 +11,28 @@ Centerline files: lines -> the same graph merge. A vessel table passes through a
 from __future__ import annotations
 
 import time
-import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
+import networkx as nx
 import numpy as np
 from scipy import ndimage
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
+from ..anatomy import TOPCOW_COMMUNICATING, TOPCOW_INLETS, TOPCOW_LABELS, topcow_name
 from ..errors import InputError
+from ..io.labelmap import LabelMap
+from ..io.surface import points_array, triangles_array
 from . import labels as lab
 from . import radius_qc
-from .centerlines import Path, VmtkCenterlines, check_paths
+from .centerlines import Path, VmtkCenterlines, check_paths, resample
+from .endpoints import Endpoint, find_endpoints, voxelize
 from .graph import CenterlineGraph, build_graph
-from .measure import measure
-
-try:  # VTK/VMTK warnings go to stderr otherwise; the stage reports what matters itself
-    import vtk as _vtk
-
-    _vtk.vtkObject.GlobalWarningDisplayOff()
-except ImportError:  # pragma: no cover
-    pass
-
-
-@dataclass
-class Result:
-    nodes: list[dict]
-    vessels: list[dict]
-    warnings: list[str] = field(default_factory=list)
-    timings: dict[str, float] = field(default_factory=dict)
-    surface: object = None  # vtkPolyData for the QC render
-    info: dict = field(default_factory=dict)
-
-
-def _warn(res_warnings, msg):
-    res_warnings.append(msg)
-    warnings.warn(msg, stacklevel=3)
+from .measure import junction_exit, measure
+from .records import INLET, JUNCTION, OUTLET, MeasuredNetwork, MeasuredVessel, NetworkNode, quiet_vtk
+from .sections import SectionSampler, section_radii
+from .surface import boundary_loops, capped, check_surface, labelmap_to_surface
 
 
 # ---------------------------------------------------------------------------- inlets
@@ -58,8 +45,6 @@ def _entry_end(endpoints, cand):
 
 def _choose_inlets(endpoints, cfg_inlets, lm_topcow: bool, component: int, source: str):
     """Indices of inlet endpoints in this component."""
-    from ..io.labelmap import TOPCOW_INLETS, TOPCOW_LABELS
-
     idx = [i for i, e in enumerate(endpoints) if e.component == component]
     if not idx:
         return []
@@ -127,8 +112,6 @@ def _vmtk_graph(surface, seed_ids, inlet_idx, *, cap_center_ids, ds, genus, sour
             extra = [p for p in extra if len(p.xyz) > 2]
             if not extra:
                 break
-            from .centerlines import resample
-
             for p in extra:
                 xyz, r = resample(p.xyz, p.r, ds)
                 graph.add_path(xyz, r, loose_start=True)
@@ -138,8 +121,8 @@ def _vmtk_graph(surface, seed_ids, inlet_idx, *, cap_center_ids, ds, genus, sour
                 if graph.degree(n) >= 2:
                     graph.ends.discard(n)
         if graph.cycle_rank() < genus:
-            _warn(res.warnings, f"{source}: the surface has {genus} loop(s) but only {graph.cycle_rank()} could be "
-                                "traced as vessels; the network may miss a communicating artery")
+            res.warn(f"{source}: the surface has {genus} loop(s) but only {graph.cycle_rank()} could be "
+                     "traced as vessels; the network may miss a communicating artery")
     res.info.setdefault("loop_closure_runs", 0)
     res.info["loop_closure_runs"] += n_extra
     return graph
@@ -147,8 +130,6 @@ def _vmtk_graph(surface, seed_ids, inlet_idx, *, cap_center_ids, ds, genus, sour
 
 def _uncovered_seed(surface, graph):
     """Surface point id deepest in the part of the surface no centerline tube reaches."""
-    from ..io.surface import points_array, triangles_array
-
     S = points_array(surface)
     P, R = graph.points()
     d, nn = cKDTree(P).query(S)
@@ -157,9 +138,6 @@ def _uncovered_seed(surface, graph):
     if unc.sum() < 10:
         return None
     tri = triangles_array(surface)
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
     m = unc[tri].all(axis=1)
     t = tri[m]
     if len(t) == 0:
@@ -221,8 +199,6 @@ def _junction_trims(graph: CenterlineGraph, closed_ends: bool) -> dict[tuple[int
     """(edge id, node) -> length left out of the radius measurement at that end: the junction region
     (measure.junction_exit) at a node shared with other vessels, one median radius at a closed end,
     nothing at an open (cut) end."""
-    from .measure import junction_exit
-
     at_node: dict[int, list[tuple[int, np.ndarray, np.ndarray]]] = {}
     for eid, e in graph.edges.items():
         at_node.setdefault(e.a, []).append((eid, e.xyz, e.r))
@@ -240,39 +216,30 @@ def _junction_trims(graph: CenterlineGraph, closed_ends: bool) -> dict[tuple[int
     return trims
 
 
-def graph_to_network(graph: CenterlineGraph, inlet_xyz: list[np.ndarray], *, lm=None, ds: float,
-                     source: str, src_tag: str, res: Result, closed_ends: bool = True, surface=None):
+@dataclass
+class Tracing:
+    """How the vessels of a centerline graph are measured: the resampling step ds (mm), the `source`
+    tag the vessels get, the label map that labels them (None: unlabelled), whether ends without a
+    junction are closed (one radius left out of the measurement: surfaces whose ends were found by the
+    endpoint search) and the surface the cross-sections are cut from (None: the inscribed-sphere radius
+    is used)."""
+
+    ds: float
+    src_tag: str
+    lm: LabelMap | None = None
+    closed_ends: bool = True
+    surface: object = None
+
+
+def graph_to_network(graph: CenterlineGraph, inlet_xyz: list[np.ndarray], tracing: Tracing,
+                     res: MeasuredNetwork) -> tuple[list[NetworkNode], list[MeasuredVessel]]:
     """Tidy the graph, find inlets, orient and measure every vessel. Vessels come back unnamed
     (`name_vessels` names them, over all systems of a label map at once)."""
-    import networkx as nx
-
-    from ..io.labelmap import TOPCOW_COMMUNICATING
-
-    for n in list(graph.ends):
-        if graph.degree(n) >= 2:
-            graph.ends.discard(n)
-    graph.remove_pass_through()
-    labels_by_edge = {}
-    if lm is not None and lm.topcow:
-        comm = set(TOPCOW_COMMUNICATING)
-
-        def protect(e):
-            return int(np.bincount(lm.label_at(e.xyz)).argmax()) in comm
-
-        graph.merge_close_junctions(protect=protect)
-        graph.remove_pass_through()
-        labels_by_edge = lab.split_by_labels(graph, lm, ds)
-        # a split whose two sides ended with one label (a protected comm run that its own re-labelling
-        # gave back to the neighbour) is no label change: join it again
-        graph.remove_pass_through(keep=frozenset(_label_boundaries(graph, labels_by_edge, lm)))
-        labels_by_edge = graph.inherit(labels_by_edge)
-    else:
-        graph.merge_close_junctions()
-        graph.remove_pass_through()
-    # inlets: end nodes nearest the inlet seeds
+    lm = tracing.lm
+    labels_by_edge = _tidy_and_label(graph, lm, tracing.ds)
     end_nodes = [n for n in graph.nodes if graph.degree(n) == 1]
     inlets = []
-    for p in inlet_xyz:
+    for p in inlet_xyz:  # inlets: the end nodes nearest the inlet seeds
         if end_nodes:
             n = min(end_nodes, key=lambda n: np.linalg.norm(graph.nodes[n] - p))
             if n not in inlets:
@@ -283,9 +250,51 @@ def graph_to_network(graph: CenterlineGraph, inlet_xyz: list[np.ndarray], *, lm=
         graph.remove_pass_through(keep=frozenset(_label_boundaries(graph, labels_by_edge, lm)))
         if lm is not None and lm.topcow:
             labels_by_edge = graph.inherit(labels_by_edge)  # joined edges had one label (boundaries kept)
+    dist = _inlet_distances(graph, inlets)
+    # node ids by distance from the inlets
+    order = sorted(graph.nodes, key=lambda n: (dist.get(n, 1e9), tuple(np.round(graph.nodes[n], 3))))
+    nid = {n: f"n{i + 1}" for i, n in enumerate(order)}
+    vessels = _measure_vessels(graph, dist, nid, labels_by_edge, tracing)
+    nodes = []
+    inlet_set = set(inlets)
+    for n in order:
+        kind = INLET if n in inlet_set else (OUTLET if graph.degree(n) == 1 else JUNCTION)
+        nodes.append(NetworkNode(id=nid[n], kind=kind, xyz_mm=tuple(float(c) for c in graph.nodes[n])))
+    return nodes, vessels
+
+
+def _tidy_and_label(graph: CenterlineGraph, lm: LabelMap | None, ds: float) -> dict[int, int]:
+    """Junctions merged and pass-through nodes removed; with TopCoW labels, vessels split where the
+    label changes (labels.split_by_labels; a communicating artery is never merged away). Returns edge
+    id -> TopCoW label id ({} without labels)."""
+    for n in list(graph.ends):
+        if graph.degree(n) >= 2:
+            graph.ends.discard(n)
+    graph.remove_pass_through()
+    if lm is None or not lm.topcow:
+        graph.merge_close_junctions()
+        graph.remove_pass_through()
+        return {}
+    comm = set(TOPCOW_COMMUNICATING)
+
+    def protect(e):
+        return int(np.bincount(lm.label_at(e.xyz)).argmax()) in comm
+
+    graph.merge_close_junctions(protect=protect)
+    graph.remove_pass_through()
+    labels_by_edge = lab.split_by_labels(graph, lm, ds)
+    # a split whose two sides ended with one label (a protected comm run that its own re-labelling
+    # gave back to the neighbour) is no label change: join it again
+    graph.remove_pass_through(keep=frozenset(_label_boundaries(graph, labels_by_edge, lm)))
+    return graph.inherit(labels_by_edge)
+
+
+def _inlet_distances(graph: CenterlineGraph, inlets: list[int]) -> dict[int, float]:
+    """Path length (mm) of every node from the nearest inlet; a part of the graph without an inlet
+    gets its first end as one (appended to `inlets`)."""
     g = nx.Graph()
     g.add_nodes_from(graph.nodes)
-    for eid, e in graph.edges.items():
+    for e in graph.edges.values():
         w = e.length
         if g.has_edge(e.a, e.b):
             w = min(w, g.edges[e.a, e.b]["weight"])
@@ -298,89 +307,112 @@ def graph_to_network(graph: CenterlineGraph, inlet_xyz: list[np.ndarray], *, lm=
             srcs = [ends_c[0]]
             inlets.append(srcs[0])
         dist.update(nx.multi_source_dijkstra_path_length(g, srcs))
-    # node ids by distance from the inlets
-    order = sorted(graph.nodes, key=lambda n: (dist.get(n, 1e9), tuple(np.round(graph.nodes[n], 3))))
-    nid = {n: f"n{i + 1}" for i, n in enumerate(order)}
-    vessels = []
-    sampler = None
-    if surface is not None:
-        from .sections import SectionSampler
+    return dist
 
-        sampler = SectionSampler(surface)
-    trims = _junction_trims(graph, closed_ends)
+
+def _measure_vessels(graph: CenterlineGraph, dist: dict, nid: dict, labels_by_edge: dict,
+                     tracing: Tracing) -> list[MeasuredVessel]:
+    """Every edge oriented away from the inlets and measured (measure.measure) outside its junction
+    regions: over the surface's cross-section radii where a surface is given, and over the inscribed
+    radii (r_inscribed_mean_mm)."""
+    sampler = SectionSampler(tracing.surface) if tracing.surface is not None else None
+    trims = _junction_trims(graph, tracing.closed_ends)
+    vessels = []
     for eid, e in graph.edges.items():
-        xyz, r = e.xyz, e.r
-        a, b = e.a, e.b
+        xyz, r, a, b = e.xyz, e.r, e.a, e.b
         if dist.get(b, 0) < dist.get(a, 0):
             xyz, r, a, b = xyz[::-1], r[::-1], b, a
         trim_a, trim_b = trims[(eid, a)], trims[(eid, b)]
         r_insc = r
         if sampler is not None:
-            from .sections import section_radii
-
             r = section_radii(sampler, xyz, r_insc)
         m = measure(xyz, r, trim_start=trim_a, trim_end=trim_b)
         m_insc = measure(xyz, r_insc, trim_start=trim_a, trim_end=trim_b)
-        label = lab.label_name(labels_by_edge.get(eid, 0)) if labels_by_edge else ""
-        vessels.append(dict(name="", label=label, **{"from": nid[a], "to": nid[b]},
-                            length_mm=m.length_mm, r_proximal_mm=m.r_proximal_mm, r_distal_mm=m.r_distal_mm,
-                            taper_k_per_cm=m.taper_k_per_cm, r_mean_mm=m.r_mean_mm, r_median_mm=m.r_median_mm,
-                            r_inscribed_mean_mm=m_insc.r_mean_mm, tortuosity=m.tortuosity,
-                            source=src_tag, dist=dist.get(a, 0.0), _xyz=xyz, _r=r, _r_insc=r_insc,
-                            _trim_mm=(trim_a, trim_b), _measured_mm=m.measured_mm,
-                            _profile_ratio=m.profile_ratio))
-    nodes = []
-    inlet_set = set(inlets)
-    for n in order:
-        deg = graph.degree(n)
-        kind = "inlet" if n in inlet_set else ("outlet" if deg == 1 else "junction")
-        nodes.append({"id": nid[n], "kind": kind, "xyz_mm": [float(c) for c in graph.nodes[n]]})
-    return nodes, vessels
+        label = topcow_name(labels_by_edge.get(eid, 0)) if labels_by_edge else ""
+        vessels.append(MeasuredVessel(
+            from_node=nid[a], to_node=nid[b], label=label, length_mm=m.length_mm, r_proximal_mm=m.r_proximal_mm,
+            r_distal_mm=m.r_distal_mm, taper_k_per_cm=m.taper_k_per_cm, r_mean_mm=m.r_mean_mm,
+            r_median_mm=m.r_median_mm, r_inscribed_mean_mm=m_insc.r_mean_mm, tortuosity=m.tortuosity,
+            source=tracing.src_tag, dist_mm=dist.get(a, 0.0), centerline_mm=xyz, radius_mm=r,
+            inscribed_radius_mm=r_insc, trim_mm=(trim_a, trim_b), measured_mm=m.measured_mm,
+            profile_ratio=m.profile_ratio))
+    return vessels
 
 
-def name_vessels(vessels: list[dict], *, topcow: bool, names_map=None, source: str) -> None:
+def name_vessels(vessels: list[MeasuredVessel], *, topcow: bool, names_map=None, source: str) -> None:
     """Unique names over every system: TopCoW anatomical names (labels.topcow_names), else V1, V2, ...
     by distance from the inlet (s1V1, s2V1, ... when there are several systems); then the
     patient.yaml renaming `geometry_options.names`. Sorts the list: system, distance, name."""
     if topcow:
         lab.topcow_names(vessels)
     else:
-        systems = {v.get("system", 0) for v in vessels}
+        systems = {v.system for v in vessels}
         for s_ in sorted(systems):
-            vs = sorted((v for v in vessels if v.get("system", 0) == s_), key=lambda v: (v["dist"], v["from"], v["to"]))
+            vs = sorted((v for v in vessels if v.system == s_), key=lambda v: (v.dist_mm, v.from_node, v.to_node))
             pre = f"s{s_ + 1}" if len(systems) > 1 else ""
             for i, v in enumerate(vs, 1):
-                v["name"] = f"{pre}V{i}"
+                v.name = f"{pre}V{i}"
     if names_map:
-        known = {v["name"] for v in vessels}
+        known = {v.name for v in vessels}
         unknown = sorted(set(names_map) - known)
         if unknown:
             raise InputError(f"no generated vessel called {unknown}; the generated names are {sorted(known)}",
                              source=source, field="geometry_options.names")
         for v in vessels:
-            if v["name"] in names_map:
-                v["name"] = str(names_map[v["name"]])
+            if v.name in names_map:
+                v.name = str(names_map[v.name])
         seen = set()
         for v in vessels:
-            if v["name"] in seen:
-                raise InputError(f"renaming gives two vessels called '{v['name']}'", source=source,
+            if v.name in seen:
+                raise InputError(f"renaming gives two vessels called '{v.name}'", source=source,
                                  field="geometry_options.names")
-            seen.add(v["name"])
-    vessels.sort(key=lambda v: (v.get("system", 0), v["dist"], v["name"]))
+            seen.add(v.name)
+    vessels.sort(key=lambda v: (v.system, v.dist_mm, v.name))
 
 
 # ---------------------------------------------------------------------------- entry points
-def from_labelmap(lm, *, cfg=None, ds: float | None = None) -> Result:
+@dataclass
+class LabelSystem:
+    """One face-connected part of a label map: its labels (a LabelMap with the rest blanked), its
+    checked surface and the surface's SurfaceInfo (genus, ...), and its automatic endpoints."""
+
+    labels: LabelMap
+    surface: object
+    info: object
+    endpoints: list[Endpoint]
+
+
+def from_labelmap(lm: LabelMap, *, cfg=None, ds: float | None = None) -> MeasuredNetwork:
     """Label map -> network. Each face-connected part of the mask is a separate system with its own
     surface, inlet and network; the TopCoW names are given over all systems at once, so they are
     unique (a label in two pieces: R-ICA-1, R-ICA-2, ...)."""
-    from ..io.labelmap import LabelMap
-    from .endpoints import find_endpoints
-    from .surface import check_surface, labelmap_to_surface
-
+    quiet_vtk()
     cfg = cfg or {}
-    res = Result(nodes=[], vessels=[])
+    res = MeasuredNetwork()
     t0 = time.perf_counter()
+    vox = float(np.min(lm.spacing))
+    step = ds or max(0.05, min(0.2, 0.25 * vox))
+    res.timings.update({"surface": 0.0, "endpoints": 0.0, "centerlines": 0.0, "network": 0.0})
+    systems = _label_systems(lm, res)
+    wanted = _inlets_per_system(cfg.get("inlets"), [s.endpoints for s in systems], lm.source)
+    boundary_ends: list[tuple[str, np.ndarray, str]] = []  # (label, xyz, inlet|outlet) of the systems so far
+    for si, system in enumerate(systems):
+        nodes, vessels = _system_network(system, si, len(systems), wanted[si], boundary_ends, step, res)
+        res.nodes += nodes
+        res.vessels += vessels
+        res.info.setdefault("genus", []).append(system.info.genus)
+    name_vessels(res.vessels, topcow=lm.topcow, names_map=cfg.get("names"), source=cfg.get("yaml") or lm.source)
+    res.surface = _append([s.surface for s in systems])
+    _check_topcow(lm, res)
+    radius_qc.check(res.vessels, replace_with_median=cfg.get("implausible_radius") == "median", source=lm.source,
+                    warn=res.warn)
+    res.timings["total"] = time.perf_counter() - t0
+    return res
+
+
+def _label_systems(lm: LabelMap, res: MeasuredNetwork) -> list[LabelSystem]:
+    """The separate systems of the mask, largest first (small islands dropped with a warning), each
+    with its surface and endpoints."""
     mask = lm.labels > 0
     # face connectivity, as the surface: voxels that touch only at an edge or a corner give separate
     # surface pieces (marching cubes does not join them), and no lumen passes through a corner
@@ -390,14 +422,11 @@ def from_labelmap(lm, *, cfg=None, ds: float | None = None) -> Result:
     dropped = [int(s) for i, s in enumerate(sizes) if i + 1 not in keep]
     keep.sort(key=lambda c: (-sizes[c - 1], c))  # s1 is the largest system
     if dropped:
-        _warn(res.warnings, f"{lm.source}: removed {len(dropped)} small island(s) of {sorted(dropped)} voxels")
+        res.warn(f"{lm.source}: removed {len(dropped)} small island(s) of {sorted(dropped)} voxels")
     if len(keep) > 1:
-        _warn(res.warnings, f"{lm.source}: the vessels form {len(keep)} separate systems (voxels "
-                            f"{[int(sizes[c - 1]) for c in keep]}; e.g. a missing PComm, or a label with a gap); "
-                            "each gets its own inlet and network")
-    vox = float(np.min(lm.spacing))
-    step = ds or max(0.05, min(0.2, 0.25 * vox))
-    res.timings.update({"surface": 0.0, "endpoints": 0.0, "centerlines": 0.0, "network": 0.0})
+        res.warn(f"{lm.source}: the vessels form {len(keep)} separate systems (voxels "
+                 f"{[int(sizes[c - 1]) for c in keep]}; e.g. a missing PComm, or a label with a gap); "
+                 "each gets its own inlet and network")
     systems = []
     for c in keep:
         sub = LabelMap(labels=np.where(comp == c, lm.labels, 0), spacing=lm.spacing, origin=lm.origin,
@@ -411,49 +440,41 @@ def from_labelmap(lm, *, cfg=None, ds: float | None = None) -> Result:
         if len(eps) < 2:
             raise InputError(f"found {len(eps)} vessel end(s) in a system of {int(sizes[c - 1])} voxels of the "
                              "label map; a network needs at least an inlet and an outlet", source=lm.source)
-        systems.append((sub, surf, info, eps))
-    wanted = _inlets_per_system(cfg.get("inlets"), [eps for _, _, _, eps in systems], lm.source)
-    all_nodes, all_vessels, surfaces = [], [], []
-    boundary_ends: list[tuple[str, np.ndarray, str]] = []  # (label, xyz, inlet|outlet) of the systems so far
-    for si, (sub, surf, info, eps) in enumerate(systems):
-        inlet_idx = None
-        if lm.topcow and not any(not isinstance(w, str) for w in (wanted[si] or [])):
-            inlet_idx = _continuation_inlets(eps, boundary_ends, wanted[si], lm.source)
-        if inlet_idx is None:
-            inlet_idx = _choose_inlets(eps, wanted[si], lm.topcow, 0, lm.source)
-        t = time.perf_counter()
-        graph = _vmtk_graph(surf, [e.point_id for e in eps], inlet_idx, cap_center_ids=None, ds=step,
-                            genus=info.genus, source=lm.source, res=res, seed_xyz=[e.xyz for e in eps])
-        res.timings["centerlines"] += time.perf_counter() - t
-        t = time.perf_counter()
-        nodes, vessels = graph_to_network(graph, [eps[i].xyz for i in inlet_idx], lm=sub, ds=step,
-                                          source=lm.source, src_tag="labelmap+vmtk", res=res, surface=surf)
-        res.timings["network"] += time.perf_counter() - t
-        if len(systems) > 1:
-            pre = f"s{si + 1}"
-            for n in nodes:
-                n["id"] = f"{pre}{n['id']}"
-            for v in vessels:
-                v["from"], v["to"] = f"{pre}{v['from']}", f"{pre}{v['to']}"
+        systems.append(LabelSystem(labels=sub, surface=surf, info=info, endpoints=eps))
+    return systems
+
+
+def _system_network(system: LabelSystem, si: int, n_systems: int, wanted, boundary_ends: list, step: float,
+                    res: MeasuredNetwork) -> tuple[list[NetworkNode], list[MeasuredVessel]]:
+    """The nodes and vessels of system `si` (ids prefixed s1, s2, ... when there are several systems);
+    its inlet and outlet ends are appended to `boundary_ends` for the systems after it."""
+    sub, eps = system.labels, system.endpoints
+    inlet_idx = None
+    if sub.topcow and not any(not isinstance(w, str) for w in (wanted or [])):
+        inlet_idx = _continuation_inlets(eps, boundary_ends, wanted, sub.source)
+    if inlet_idx is None:
+        inlet_idx = _choose_inlets(eps, wanted, sub.topcow, 0, sub.source)
+    t = time.perf_counter()
+    graph = _vmtk_graph(system.surface, [e.point_id for e in eps], inlet_idx, cap_center_ids=None, ds=step,
+                        genus=system.info.genus, source=sub.source, res=res, seed_xyz=[e.xyz for e in eps])
+    res.timings["centerlines"] += time.perf_counter() - t
+    t = time.perf_counter()
+    tracing = Tracing(ds=step, src_tag="labelmap+vmtk", lm=sub, surface=system.surface)
+    nodes, vessels = graph_to_network(graph, [eps[i].xyz for i in inlet_idx], tracing, res)
+    res.timings["network"] += time.perf_counter() - t
+    if n_systems > 1:
+        pre = f"s{si + 1}"
+        for n in nodes:
+            n.id = f"{pre}{n.id}"
         for v in vessels:
-            v["system"] = si
-        kind_of = {n["id"]: n for n in nodes}
-        for v in vessels:
-            for end in (v["from"], v["to"]):
-                if kind_of[end]["kind"] in ("inlet", "outlet"):
-                    boundary_ends.append((v["label"], np.asarray(kind_of[end]["xyz_mm"]), kind_of[end]["kind"]))
-        all_nodes += nodes
-        all_vessels += vessels
-        surfaces.append(surf)
-        res.info.setdefault("genus", []).append(info.genus)
-    name_vessels(all_vessels, topcow=lm.topcow, names_map=cfg.get("names"), source=cfg.get("yaml") or lm.source)
-    res.nodes, res.vessels = all_nodes, all_vessels
-    res.surface = _append(surfaces)
-    _check_topcow(lm, res)
-    radius_qc.check(res.vessels, replace_with_median=cfg.get("implausible_radius") == "median", source=lm.source,
-                    warn=lambda m: _warn(res.warnings, m))
-    res.timings["total"] = time.perf_counter() - t0
-    return res
+            v.from_node, v.to_node = f"{pre}{v.from_node}", f"{pre}{v.to_node}"
+    node_of = {n.id: n for n in nodes}
+    for v in vessels:
+        v.system = si
+        for end in (v.from_node, v.to_node):
+            if node_of[end].kind in (INLET, OUTLET):
+                boundary_ends.append((v.label, np.asarray(node_of[end].xyz_mm), node_of[end].kind))
+    return nodes, vessels
 
 
 def _continuation_inlets(endpoints, boundary_ends, cfg_inlets, source):
@@ -461,33 +482,31 @@ def _continuation_inlets(endpoints, boundary_ends, cfg_inlets, source):
     (an ICA or MCA label in two pieces). The end of this system nearest to a boundary end of the same
     label in the systems already built faces the gap, and blood crosses the gap: if that boundary end
     is an inlet (the distal ICA begins there), the facing end is this piece's outlet and its inlet is
-    chosen among the others (labels.TOPCOW_INLETS ends first, the most inferior); if it is an outlet
+    chosen among the others (anatomy.TOPCOW_INLETS ends first, the most inferior); if it is an outlet
     (the proximal MCA ends there), the facing end is this piece's inlet. None when no end of this system
     shares a label with a boundary end already built."""
-    from .labels import label_name
-
     best = None
     for i, e in enumerate(endpoints):
         for label, xyz, kind in boundary_ends:
-            if label and label == label_name(e.label):
+            if label and label == topcow_name(e.label):
                 d = float(np.linalg.norm(e.xyz - xyz))
                 if best is None or d < best[0]:
                     best = (d, i, kind)
     if best is None:
         return None
     _, facing, kind = best
-    if kind == "outlet":
+    if kind == OUTLET:
         return [facing]
     rest = [e for i, e in enumerate(endpoints) if i != facing]
     chosen = _choose_inlets(rest, cfg_inlets, True, 0, source)
     return [i if i < facing else i + 1 for i in chosen]
 
 
-def _finish(res: Result, cfg: dict, source: str) -> None:
+def _finish(res: MeasuredNetwork, cfg: dict, source: str) -> None:
     """Names and radius QC of a single-system network (surface or centerline input)."""
     name_vessels(res.vessels, topcow=False, names_map=cfg.get("names"), source=cfg.get("yaml") or source)
     radius_qc.check(res.vessels, replace_with_median=cfg.get("implausible_radius") == "median", source=source,
-                    warn=lambda m: _warn(res.warnings, m))
+                    warn=res.warn)
 
 
 def _inlets_per_system(cfg_inlets, endpoints_per_system, source):
@@ -511,26 +530,24 @@ def _inlets_per_system(cfg_inlets, endpoints_per_system, source):
     return out
 
 
-def _check_topcow(lm, res: Result) -> None:
+def _check_topcow(lm: LabelMap, res: MeasuredNetwork) -> None:
     if not lm.topcow:
         return
-    from ..io.labelmap import TOPCOW_COMMUNICATING, TOPCOW_LABELS
-
     present = set(np.unique(lm.labels[lm.labels > 0]).tolist())
-    have = {v["label"] for v in res.vessels}
+    have = {v.label for v in res.vessels}
     for lid in sorted(present):
         name = TOPCOW_LABELS.get(lid)
         if name and name not in have:
             extra = " (a communicating artery: its loop is missing)" if lid in TOPCOW_COMMUNICATING else ""
-            _warn(res.warnings, f"{lm.source}: label {lid} ({name}) is in the label map but no vessel was traced "
-                                f"through it{extra}")
+            res.warn(f"{lm.source}: label {lid} ({name}) is in the label map but no vessel was traced "
+                     f"through it{extra}")
 
 
 def _append(surfaces):
-    import vtk
-
     if len(surfaces) == 1:
         return surfaces[0]
+    import vtk  # deferred: VTK takes a second to import; only a label map in several pieces needs it here
+
     ap = vtk.vtkAppendPolyData()
     for s in surfaces:
         ap.AddInputData(s)
@@ -538,12 +555,12 @@ def _append(surfaces):
     return ap.GetOutput()
 
 
-def from_surface(poly, *, source: str, cfg=None, ds: float | None = None) -> Result:
-    from .endpoints import Endpoint, find_endpoints, voxelize
-    from .surface import boundary_loops, capped, check_surface
-
+def from_surface(poly, *, source: str, cfg=None, ds: float | None = None) -> MeasuredNetwork:
+    """Lumen surface -> network: open ends (cap barycentres) or, on a closed surface, automatic
+    endpoints; inlet = the configured point or the widest end."""
+    quiet_vtk()
     cfg = cfg or {}
-    res = Result(nodes=[], vessels=[])
+    res = MeasuredNetwork()
     t0 = time.perf_counter()
     poly, info = check_surface(poly, source=source)
     res.warnings += info.warnings
@@ -554,14 +571,7 @@ def from_surface(poly, *, source: str, cfg=None, ds: float | None = None) -> Res
     step = ds or max(0.05, min(0.25, rr / 10))
     if loops:
         surf, cap_ids = capped(poly)
-        eps = []
-        for k, lp in enumerate(loops):
-            c = lp.mean(axis=0)
-            rad = float(np.mean(np.linalg.norm(lp - c, axis=1)))
-            # match the loop to its cap centre
-            ci = min(range(len(cap_ids)), key=lambda i: np.linalg.norm(np.array(surf.GetPoint(cap_ids[i])) - c))
-            eps.append(Endpoint(xyz=np.array(surf.GetPoint(cap_ids[ci])), point_id=ci, radius_mm=rad))
-        eps.sort(key=lambda e: e.point_id)
+        eps = _cap_endpoints(surf, cap_ids, loops)
         seed_ids = [e.point_id for e in eps]  # indices into the cap list
         closed_ends = False
     else:
@@ -580,8 +590,8 @@ def from_surface(poly, *, source: str, cfg=None, ds: float | None = None) -> Res
                         source=source, res=res, seed_xyz=[e.xyz for e in eps])
     res.timings["centerlines"] = time.perf_counter() - t
     t = time.perf_counter()
-    res.nodes, res.vessels = graph_to_network(graph, [eps[i].xyz for i in inlet_idx], ds=step, source=source,
-                                              src_tag="surface+vmtk", res=res, closed_ends=closed_ends, surface=poly)
+    tracing = Tracing(ds=step, src_tag="surface+vmtk", closed_ends=closed_ends, surface=poly)
+    res.nodes, res.vessels = graph_to_network(graph, [eps[i].xyz for i in inlet_idx], tracing, res)
     _finish(res, cfg, source)
     res.timings["network"] = time.perf_counter() - t
     res.surface = poly
@@ -590,10 +600,25 @@ def from_surface(poly, *, source: str, cfg=None, ds: float | None = None) -> Res
     return res
 
 
-def from_centerlines(paths: list[Path], *, source: str, src_tag: str, cfg=None, ds: float | None = None) -> Result:
+def _cap_endpoints(surf, cap_ids, loops) -> list[Endpoint]:
+    """One endpoint per open end: the cap centre matched to the loop, point_id = its index in the cap
+    list, radius = the loop's mean distance from its barycentre."""
+    eps = []
+    for lp in loops:
+        c = lp.mean(axis=0)
+        rad = float(np.mean(np.linalg.norm(lp - c, axis=1)))
+        # match the loop to its cap centre
+        ci = min(range(len(cap_ids)), key=lambda i: np.linalg.norm(np.array(surf.GetPoint(cap_ids[i])) - c))
+        eps.append(Endpoint(xyz=np.array(surf.GetPoint(cap_ids[ci])), point_id=ci, radius_mm=rad))
+    eps.sort(key=lambda e: e.point_id)
+    return eps
+
+
+def from_centerlines(paths: list[Path], *, source: str, src_tag: str, cfg=None,
+                     ds: float | None = None) -> MeasuredNetwork:
     """Centerlines read from a file (VMTK, Slicer): merged into a graph; inlet = largest radius end."""
     cfg = cfg or {}
-    res = Result(nodes=[], vessels=[])
+    res = MeasuredNetwork()
     t0 = time.perf_counter()
     rmed = float(np.median(np.concatenate([p.r for p in paths])))
     step = ds or max(0.05, min(0.25, rmed / 10))
@@ -613,8 +638,8 @@ def from_centerlines(paths: list[Path], *, source: str, src_tag: str, cfg=None, 
                     return float(np.median(e.r[-max(3, len(e.r) // 5):]))
             return 0.0
         inlet_xyz = [graph.nodes[max(ends, key=end_radius)]] if ends else []
-    res.nodes, res.vessels = graph_to_network(graph, inlet_xyz, ds=step, source=source, src_tag=src_tag, res=res,
-                                              closed_ends=False)
+    tracing = Tracing(ds=step, src_tag=src_tag, closed_ends=False)
+    res.nodes, res.vessels = graph_to_network(graph, inlet_xyz, tracing, res)
     _finish(res, cfg, source)
     res.timings["network"] = time.perf_counter() - t0
     res.timings["total"] = time.perf_counter() - t0

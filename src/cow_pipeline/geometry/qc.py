@@ -1,7 +1,8 @@
 """QC render: centerlines over the translucent surface, coloured by vessel, with names (pyvista, off-screen).
 
-Rendering runs in its own subprocess (``python -m cow_pipeline.geometry.qc IN.npz OUT.png``) so that a
-graphics driver failure cannot take the geometry stage down. If it fails, a plain matplotlib drawing
+Rendering runs in its own subprocess (``python .../geometry/qc_render.py IN.npz OUT.png``, a script that
+imports only numpy and pyvista, not the package) so that a graphics driver failure cannot take the
+geometry stage down. If it fails, a plain matplotlib drawing
 of the centerlines (top view, no surface) is written instead and the failure is a warning.
 """
 
@@ -13,34 +14,33 @@ import sys
 import tempfile
 from pathlib import Path
 
+import networkx as nx
 import numpy as np
 
-# matplotlib's "tab20" colours, one per vessel in every QC drawing; written out so that the pyvista
-# render process need not import matplotlib (0.4 s) for them
-VESSEL_COLOURS = ("#1f77b4", "#aec7e8", "#ff7f0e", "#ffbb78", "#2ca02c", "#98df8a", "#d62728", "#ff9896",
-                  "#9467bd", "#c5b0d5", "#8c564b", "#c49c94", "#e377c2", "#f7b6d2", "#7f7f7f", "#c7c7c7",
-                  "#bcbd22", "#dbdb8d", "#17becf", "#9edae5")
+from ..io.surface import points_array, triangles_array
+from .qc_render import VESSEL_COLOURS
+
+#: the render script, run by its path: it imports no module of the package (qc_render.py)
+RENDER_SCRIPT = Path(__file__).with_name("qc_render.py")
 
 
 def render_qc(surface, vessels, out_png, *, timeout_s: float = 120.0) -> str | None:
-    """Write out_png; returns None on success or the reason it could not be drawn."""
-    from ..io.surface import points_array, triangles_array
-
+    """Write out_png; returns None on success or the reason it could not be drawn. vessels: the
+    geometry stage's MeasuredVessel records (name, centerline_mm)."""
     out_png = Path(out_png)
     with tempfile.TemporaryDirectory() as td:
         npz = Path(td) / "qc.npz"
-        arrays = {"names": np.array([v["name"] for v in vessels])}
+        arrays = {"names": np.array([v.name for v in vessels])}
         if surface is not None and surface.GetNumberOfPoints():
             arrays["surf_pts"] = points_array(surface)
             arrays["surf_tri"] = triangles_array(surface)
         for i, v in enumerate(vessels):
-            arrays[f"v{i}"] = np.asarray(v["_xyz"], float)
+            arrays[f"v{i}"] = np.asarray(v.centerline_mm, float)
         np.savez(npz, **arrays)
         tmp_png = out_png.with_name(f".{out_png.name}.tmp.png")
         env = dict(os.environ)
         env.setdefault("PYVISTA_OFF_SCREEN", "true")
-        cmd = [os.environ.get("COW_QC_PYTHON", sys.executable), "-m", "cow_pipeline.geometry.qc", str(npz),
-               str(tmp_png)]
+        cmd = [os.environ.get("COW_QC_PYTHON", sys.executable), str(RENDER_SCRIPT), str(npz), str(tmp_png)]
         try:
             p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s, env=env)
         except subprocess.TimeoutExpired:
@@ -61,11 +61,10 @@ def network_schematic_png(net: dict, out_png) -> None:
     """qc.png for a network with no geometry (a vessel table): the graph itself, nodes placed by a
     force-directed layout (or their xyz_mm where known), each vessel drawn with a width proportional to
     its mean radius and labelled with its name, length and radii, inlets and outlets marked."""
-    import matplotlib
-    import networkx as nx
+    import matplotlib  # deferred: matplotlib takes half a second to import, only the QC figure needs it
 
     matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # deferred: as matplotlib
 
     g = nx.MultiGraph()
     kinds = {n["id"]: n.get("kind", "junction") for n in net["nodes"]}
@@ -104,17 +103,17 @@ def network_schematic_png(net: dict, out_png) -> None:
 def _fallback(vessels, out_png) -> str:
     """matplotlib top view of the centerlines; returns a note for the warning."""
     try:
-        import matplotlib
+        import matplotlib  # deferred: matplotlib takes half a second to import, only the fallback needs it
 
         matplotlib.use("Agg", force=False)
-        import matplotlib.pyplot as plt
+        import matplotlib.pyplot as plt  # deferred: as matplotlib
 
         fig, ax = plt.subplots(figsize=(8, 6), dpi=120)
         for i, v in enumerate(vessels):
-            xyz = np.asarray(v["_xyz"])
+            xyz = np.asarray(v.centerline_mm)
             ax.plot(xyz[:, 0], xyz[:, 1], color=VESSEL_COLOURS[i % 20], lw=2)
             m = xyz[len(xyz) // 2]
-            ax.annotate(v["name"], (m[0], m[1]), fontsize=8)
+            ax.annotate(v.name, (m[0], m[1]), fontsize=8)
         ax.set_aspect("equal")
         ax.invert_yaxis()
         ax.set_xlabel("x (mm, LPS)")
@@ -127,39 +126,3 @@ def _fallback(vessels, out_png) -> str:
         return "; wrote a plain matplotlib drawing instead"
     except Exception as exc:  # noqa: BLE001 - QC must never stop the stage
         return f"; the fallback drawing failed too ({exc})"
-
-
-def _draw(npz_path: str, png_path: str) -> None:
-    import pyvista as pv
-
-    pv.OFF_SCREEN = True
-    d = np.load(npz_path)
-    names = list(d["names"])
-    pl = pv.Plotter(off_screen=True, window_size=(1200, 900))
-    pl.set_background("white")
-    if "surf_pts" in d:
-        tri = d["surf_tri"]
-        faces = np.column_stack([np.full(len(tri), 3), tri]).ravel()
-        pl.add_mesh(pv.PolyData(d["surf_pts"], faces), color="lightgray", opacity=0.25)
-    label_pts, label_txt = [], []
-    for i, name in enumerate(names):
-        xyz = d[f"v{i}"]
-        if len(xyz) < 2:
-            continue
-        line = pv.lines_from_points(xyz)
-        pl.add_mesh(line, color=VESSEL_COLOURS[i % 20], line_width=5)
-        label_pts.append(xyz[len(xyz) // 2])
-        label_txt.append(str(name))
-    if label_pts:
-        pl.add_point_labels(np.array(label_pts), label_txt, font_size=14, point_size=1, shape_opacity=0.6,
-                            always_visible=True)
-    # LPS: view from above (superior), anterior up
-    pl.view_xy()
-    pl.camera.up = (0, -1, 0)
-    pl.reset_camera()
-    pl.screenshot(png_path)
-    pl.close()
-
-
-if __name__ == "__main__":
-    _draw(sys.argv[1], sys.argv[2])

@@ -30,67 +30,69 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+from ..anatomy import COMMUNICATING_NAMES
+from .records import MeasuredVessel
+
 TOLERANCE = 0.10
 TAPER_FACTOR = 2.0
-COMMUNICATING = ("R-PComm", "L-PComm", "AComm")
 FLAGS = ("taper_2x", "profile_2x", "above_parent", "comm_wider", "radius_median")
 
 
-def _robust(v: dict) -> float:
-    return float(v.get("r_median_mm") or v["r_proximal_mm"])
+def _robust(v: MeasuredVessel) -> float:
+    return float(v.r_median_mm or v.r_proximal_mm)
 
 
-def flags_of(vessels: list[dict], resolution_mm: float = 0.0) -> dict[str, list[tuple[str, str]]]:
+def flags_of(vessels: list[MeasuredVessel], resolution_mm: float = 0.0) -> dict[str, list[tuple[str, str]]]:
     """vessel name -> [(code, why)] for every implausible radius (measured values, each known to
     +-resolution_mm/2)."""
     h = 0.5 * float(resolution_mm)
-    ending: dict[str, list[dict]] = {}
-    touching: dict[str, list[dict]] = {}
+    ending: dict[str, list[MeasuredVessel]] = {}
+    touching: dict[str, list[MeasuredVessel]] = {}
     for v in vessels:
-        ending.setdefault(v["to"], []).append(v)
-        for n in (v["from"], v["to"]):
+        ending.setdefault(v.to_node, []).append(v)
+        for n in (v.from_node, v.to_node):
             touching.setdefault(n, []).append(v)
     out: dict[str, list[tuple[str, str]]] = {}
     for v in vessels:
         f = []
-        rp, rd = float(v["r_proximal_mm"]), float(v["r_distal_mm"])
+        rp, rd = float(v.r_proximal_mm), float(v.r_distal_mm)
         if max(rp, rd) - h > TAPER_FACTOR * (min(rp, rd) + h):
-            f.append(("taper_2x", f"r {rp:.2f} -> {rd:.2f} mm over {float(v['length_mm']):.1f} mm "
-                                  f"(k = {float(v['taper_k_per_cm']):.2f} /cm)"))
-        ratio = float(v.get("_profile_ratio", 1.0))
+            f.append(("taper_2x", f"r {rp:.2f} -> {rd:.2f} mm over {float(v.length_mm):.1f} mm "
+                                  f"(k = {float(v.taper_k_per_cm):.2f} /cm)"))
+        ratio = float(v.profile_ratio)
         if ratio > TAPER_FACTOR:
             f.append(("profile_2x", f"measured radii span a factor {ratio:.1f}"))
         r = _robust(v)
-        parents = [p for p in ending.get(v["from"], []) if p is not v]
+        parents = [p for p in ending.get(v.from_node, []) if p is not v]
         if parents:
             r_par = sum((_robust(p) + h) ** 3 for p in parents) ** (1.0 / 3.0) - h
             if r - h > (1.0 + TOLERANCE) * (r_par + h):
-                names = " + ".join(p["name"] for p in parents)
+                names = " + ".join(p.name for p in parents)
                 f.append(("above_parent", f"median r {r:.2f} mm > {r_par:.2f} mm of {names}"))
-        if v.get("label") in COMMUNICATING:
-            ends = [[w for w in touching.get(n, []) if w is not v] for n in (v["from"], v["to"])]
+        if v.label in COMMUNICATING_NAMES:
+            ends = [[w for w in touching.get(n, []) if w is not v] for n in (v.from_node, v.to_node)]
             if all(ends):
                 widest = max((w for side in ends for w in side), key=_robust)
                 if r - h > (1.0 + TOLERANCE) * (_robust(widest) + h):
-                    f.append(("comm_wider", f"median r {r:.2f} mm > {_robust(widest):.2f} mm of {widest['name']}, "
+                    f.append(("comm_wider", f"median r {r:.2f} mm > {_robust(widest):.2f} mm of {widest.name}, "
                                             "the widest vessel it joins"))
         if f:
-            out[v["name"]] = f
+            out[v.name] = f
     return out
 
 
-def check(vessels: list[dict], *, replace_with_median: bool, source: str, warn: Callable[[str], None],
+def check(vessels: list[MeasuredVessel], *, replace_with_median: bool, source: str, warn: Callable[[str], None],
           resolution_mm: float = 0.0) -> None:
     """Set `qc_flags` on every vessel; with replace_with_median, flagged vessels get r_p = r_d =
     r_median_mm and k = 0. One warning lists the flagged vessels."""
     found = flags_of(vessels, resolution_mm)
     for v in vessels:
-        codes = [c for c, _ in found.get(v["name"], [])]
+        codes = [c for c, _ in found.get(v.name, [])]
         if codes and replace_with_median:
-            v["r_proximal_mm"] = v["r_distal_mm"] = _robust(v)
-            v["taper_k_per_cm"] = 0.0
+            v.r_proximal_mm = v.r_distal_mm = _robust(v)
+            v.taper_k_per_cm = 0.0
             codes.append("radius_median")
-        v["qc_flags"] = ";".join(codes)
+        v.qc_flags = ";".join(codes)
     if not found:
         return
     parts = [f"{name} [{', '.join(c for c, _ in fl)}]: {'; '.join(w for _, w in fl)}" for name, fl in found.items()]

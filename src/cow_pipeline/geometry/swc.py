@@ -1,4 +1,4 @@
-"""SWC tree (a whole-brain arterial tree, BraVa) -> the geometry stage's Result.
+"""SWC tree (a whole-brain arterial tree, BraVa) -> the geometry stage's MeasuredNetwork (records.py).
 
 The tree's own topology is used as it is (nothing is merged by proximity):
 
@@ -36,10 +36,10 @@ from __future__ import annotations
 
 import os
 import time
-import warnings
-from pathlib import Path
 from dataclasses import dataclass, field
+from pathlib import Path
 
+import networkx as nx
 import numpy as np
 
 from ..anatomy import TERRITORIES
@@ -47,6 +47,7 @@ from ..errors import InputError
 from ..io.swc import SwcTree
 from . import radius_qc
 from .measure import FIT_FRACTION, arc_length
+from .records import INLET, JUNCTION, OUTLET, MeasuredNetwork, MeasuredVessel, NetworkNode
 
 #: an end is an inflow trunk if its vessel's robust radius is at least this fraction of the root trunk's
 #: (BraVa: the basilar 0.64-0.67, the other ICA 0.95-1.00; every other code-0 end at most 0.32)
@@ -79,11 +80,6 @@ class TaperFit:
     r_distal_mm: float
     k_per_mm: float
     kind: str  # "fit" or "median"
-
-
-def _warn(res, msg):
-    res.warnings.append(msg)
-    warnings.warn(msg, stacklevel=3)
 
 
 # ---------------------------------------------------------------------------- topology
@@ -306,7 +302,7 @@ class Frame:
     table: list[tuple]
 
 
-def territory_codes(tree: SwcTree, chains: list[Chain], res=None) -> Frame | None:
+def territory_codes(tree: SwcTree, chains: list[Chain], res: MeasuredNetwork | None = None) -> Frame | None:
     """Which code is which territory, from the coordinates alone (docs/geometry.md "SWC").
 
     superior = from the centroid of the code-0 points (the trunks and the circle, at the base of the
@@ -320,7 +316,7 @@ def territory_codes(tree: SwcTree, chains: list[Chain], res=None) -> Frame | Non
     codes = sorted(int(c) for c in np.unique(types) if c != 0)
     if len(codes) != 6 or not np.any(types == 0):
         if res is not None:
-            _warn(res, f"{tree.source}: type codes {sorted(int(c) for c in np.unique(types))}: a BraVa tree has "
+            res.warn(f"{tree.source}: type codes {sorted(int(c) for c in np.unique(types))}: a BraVa tree has "
                        "code 0 (trunks and circle) and six territory codes; no territory labels are given")
         return None
     cen = {c: tree.xyz[types == c].mean(axis=0) for c in codes}
@@ -435,15 +431,11 @@ def _inlet_labels(tree, inlets, end_chain, frame: Frame | None) -> dict[int, str
 
 
 # ---------------------------------------------------------------------------- entry point
-def from_swc(tree: SwcTree, *, cfg=None):
-    """SWC tree -> pipeline.Result (nodes, vessels with measures, names, radius QC)."""
-    import networkx as nx
-
-    from .pipeline import Result
-
+def from_swc(tree: SwcTree, *, cfg=None) -> MeasuredNetwork:
+    """SWC tree -> MeasuredNetwork (nodes, vessels with measures, names, radius QC)."""
     cfg = cfg or {}
     source = tree.source
-    res = Result(nodes=[], vessels=[])
+    res = MeasuredNetwork()
     t0 = time.perf_counter()
     chains, deg = chains_of(tree)
     frame = territory_codes(tree, chains, res)
@@ -451,16 +443,7 @@ def from_swc(tree: SwcTree, *, cfg=None):
     end_chain = {c.pts[0]: c for c in chains if deg[c.pts[0]] == 1}
     end_chain.update({c.pts[-1]: c for c in chains if deg[c.pts[-1]] == 1})
     trunk_label = _inlet_labels(tree, inlets, end_chain, frame)
-    wanted = cfg.get("inlets")
-    if wanted and all(isinstance(w, str) for w in wanted):  # trunk labels: keep those automatic inlets
-        have = {lab_: e for e, lab_ in trunk_label.items()}
-        for i, w in enumerate(wanted):
-            if w not in have:
-                raise InputError(f"no inlet trunk labelled {w!r} in this tree; its automatic inlets are "
-                                 f"{sorted(have) or 'unlabelled'} (or give [x, y, z] points)", source=source,
-                                 field=f"geometry_options.inlets[{i}]")
-        inlets = list(dict.fromkeys(have[w] for w in wanted))
-        trunk_label = {e: trunk_label[e] for e in inlets}
+    inlets, trunk_label = _wanted_trunks(cfg.get("inlets"), inlets, trunk_label, source)
     g = nx.Graph()
     for i, c in enumerate(chains):
         g.add_edge(c.pts[0], c.pts[-1], weight=float(arc_length(tree.xyz[c.pts])[-1]), chain=i)
@@ -468,89 +451,114 @@ def from_swc(tree: SwcTree, *, cfg=None):
     order = sorted(g.nodes, key=lambda n: (dist.get(n, 1e9), tuple(np.round(tree.xyz[n], 3))))
     nid = {n: f"n{k + 1}" for k, n in enumerate(order)}
     q = radius_step(tree.radius, tree.xyz)
-    vessels = []
-    for c in chains:
-        pts = c.pts
-        samples = c.samples
-        xyz = tree.xyz[pts]
-        L = float(arc_length(xyz)[-1])
-        if dist.get(pts[-1], 0.0) < dist.get(pts[0], 0.0):
-            pts, xyz = pts[::-1], xyz[::-1]
-            samples = sorted((L - x, r) for x, r in samples)
-        if not samples:  # two branch points and nothing between: the junction radii are all there is
-            samples = [(0.0, float(tree.radius[pts[0]])), (L, float(tree.radius[pts[-1]]))]
-        sx = np.array([x for x, _ in samples])
-        sr = np.array([r for _, r in samples])
-        fit = fit_taper(sx, sr, L, q)
-        # the fit's ends stay within what the radii allow (each known to +-q/2): no extrapolation past them
-        lo, hi = max(float(sr.min()) - q / 2, 0.5 * float(sr.min())), float(sr.max()) + q / 2
-        rp, rd = (float(np.clip(v, lo, hi)) for v in (fit.r_proximal_mm, fit.r_distal_mm))
-        k_cm = float(np.log(rp / rd) / (L / 10.0))
-        territory = frame.codes.get(c.code, "") if frame is not None else ""
-        if territory:
-            label = territory
-        elif frame is None and c.code != 0:
-            label = f"type-{c.code}"
-        else:
-            label = CODE0_LABEL
-        a, b = pts[0], pts[-1]
-        if a in trunk_label and c.code == 0:
-            label = trunk_label[a]
-        p5, p95 = np.percentile(sr, [5, 95])
-        chord = float(np.linalg.norm(xyz[-1] - xyz[0]))
-        vessels.append(dict(
-            name="", label=label, territory=territory, **{"from": nid[a], "to": nid[b]},
-            length_mm=L, r_proximal_mm=rp, r_distal_mm=rd, taper_k_per_cm=k_cm,
-            r_mean_mm=float(np.average(sr, weights=_weights(sx))),
-            r_median_mm=float(np.sqrt(rp * rd)),  # the fitted profile's median: its value at L/2
-            tortuosity=L / chord - 1.0 if chord > 0 else float("inf"),
-            source="swc", dist=float(dist.get(a, 0.0)), _xyz=xyz, _r=sr, _r_x=sx, _fit=fit.kind,
-            _profile_ratio=max(1.0, float((p95 - q / 2) / (p5 + q / 2))), _measured_mm=float(np.ptp(sx)),
-            _code=c.code))
+    vessels = [_vessel(tree, c, dist, nid, frame, trunk_label, q) for c in chains]
     _name(vessels, cfg.get("names"), cfg.get("yaml") or source)
     inlet_set = set(inlets)
-    res.nodes = [{"id": nid[n], "kind": "inlet" if n in inlet_set else ("outlet" if deg[n] == 1 else "junction"),
-                  "xyz_mm": [float(v) for v in tree.xyz[n]]} for n in order]
+    res.nodes = [NetworkNode(id=nid[n], kind=INLET if n in inlet_set else (OUTLET if deg[n] == 1 else JUNCTION),
+                             xyz_mm=tuple(float(v) for v in tree.xyz[n])) for n in order]
     res.vessels = vessels
     radius_qc.check(res.vessels, replace_with_median=cfg.get("implausible_radius") == "median", source=source,
-                    warn=lambda m: _warn(res, m), resolution_mm=q)
+                    warn=res.warn, resolution_mm=q)
+    _tree_info(res, tree, frame, q, [(e, nid[e], why.get(e, ""), trunk_label.get(e, ""), end_chain[e])
+                                     for e in inlets])
+    res.timings["network"] = res.timings["total"] = time.perf_counter() - t0
+    return res
+
+
+def _wanted_trunks(wanted, inlets: list[int], trunk_label: dict[int, str], source: str):
+    """patient.yaml inlets given as trunk labels (R-ICA, L-ICA, BA): keep those automatic inlets, in
+    that order; otherwise (points, or none) the inlets as found."""
+    if not (wanted and all(isinstance(w, str) for w in wanted)):
+        return inlets, trunk_label
+    have = {lab_: e for e, lab_ in trunk_label.items()}
+    for i, w in enumerate(wanted):
+        if w not in have:
+            raise InputError(f"no inlet trunk labelled {w!r} in this tree; its automatic inlets are "
+                             f"{sorted(have) or 'unlabelled'} (or give [x, y, z] points)", source=source,
+                             field=f"geometry_options.inlets[{i}]")
+    inlets = list(dict.fromkeys(have[w] for w in wanted))
+    return inlets, {e: trunk_label[e] for e in inlets}
+
+
+def _vessel(tree: SwcTree, c: Chain, dist: dict, nid: dict, frame: Frame | None, trunk_label: dict,
+            q: float) -> MeasuredVessel:
+    """One chain oriented away from the nearest inlet, its taper fitted (fit_taper, within what the
+    radii allow, each known to +-q/2), labelled by territory or trunk."""
+    pts, samples = c.pts, c.samples
+    xyz = tree.xyz[pts]
+    L = float(arc_length(xyz)[-1])
+    if dist.get(pts[-1], 0.0) < dist.get(pts[0], 0.0):
+        pts, xyz = pts[::-1], xyz[::-1]
+        samples = sorted((L - x, r) for x, r in samples)
+    if not samples:  # two branch points and nothing between: the junction radii are all there is
+        samples = [(0.0, float(tree.radius[pts[0]])), (L, float(tree.radius[pts[-1]]))]
+    sx = np.array([x for x, _ in samples])
+    sr = np.array([r for _, r in samples])
+    fit = fit_taper(sx, sr, L, q)
+    # the fit's ends stay within what the radii allow (each known to +-q/2): no extrapolation past them
+    lo, hi = max(float(sr.min()) - q / 2, 0.5 * float(sr.min())), float(sr.max()) + q / 2
+    rp, rd = (float(np.clip(v, lo, hi)) for v in (fit.r_proximal_mm, fit.r_distal_mm))
+    territory = frame.codes.get(c.code, "") if frame is not None else ""
+    if territory:
+        label = territory
+    elif frame is None and c.code != 0:
+        label = f"type-{c.code}"
+    else:
+        label = CODE0_LABEL
+    a, b = pts[0], pts[-1]
+    if a in trunk_label and c.code == 0:
+        label = trunk_label[a]
+    p5, p95 = np.percentile(sr, [5, 95])
+    chord = float(np.linalg.norm(xyz[-1] - xyz[0]))
+    return MeasuredVessel(
+        label=label, territory=territory, from_node=nid[a], to_node=nid[b],
+        length_mm=L, r_proximal_mm=rp, r_distal_mm=rd, taper_k_per_cm=float(np.log(rp / rd) / (L / 10.0)),
+        r_mean_mm=float(np.average(sr, weights=_weights(sx))),
+        r_median_mm=float(np.sqrt(rp * rd)),  # the fitted profile's median: its value at L/2
+        tortuosity=L / chord - 1.0 if chord > 0 else float("inf"),
+        source="swc", dist_mm=float(dist.get(a, 0.0)), centerline_mm=xyz, radius_mm=sr, radius_x_mm=sx,
+        radius_fit=fit.kind, profile_ratio=max(1.0, float((p95 - q / 2) / (p5 + q / 2))),
+        measured_mm=float(np.ptp(sx)), type_code=c.code)
+
+
+def _tree_info(res: MeasuredNetwork, tree: SwcTree, frame: Frame | None, q: float, inlets: list[tuple]) -> None:
+    """res.info for the log and the QC figure: coordinates, radius step, the inlets ((point index, node
+    id, why, trunk label, chain) each), the territory codes and the anatomical frame."""
     coords = "SWC file frame, mm" + (" (anatomical directions: frame)" if frame else "")
     res.info.update({"input": "swc", "coordinates": coords,
                      "swc_points": int(len(tree.ids)),
                      "radius_step_mm": q,
-                     "inlets": [{"node": nid[e], "id": int(tree.ids[e]), "why": why.get(e, ""),
-                                 "label": trunk_label.get(e, ""), "xyz_mm": [float(v) for v in tree.xyz[e]],
-                                 "r_mm": _robust_radius(end_chain[e])} for e in inlets]})
+                     "inlets": [{"node": node, "id": int(tree.ids[e]), "why": why, "label": label,
+                                 "xyz_mm": [float(v) for v in tree.xyz[e]], "r_mm": _robust_radius(ch)}
+                                for e, node, why, label, ch in inlets]})
     if frame is not None:
         res.info["territory_codes"] = [{"code": c, "territory": t, "centroid_mm": [round(v, 1) for v in cen],
                                         "points": npt, "length_mm": round(ln, 1)}
                                        for c, t, cen, npt, ln in frame.table]
         res.info["frame"] = {"superior": frame.superior.round(3).tolist(), "anterior": frame.anterior.round(3).tolist(),
                              "right": frame.right.round(3).tolist()}
-    res.timings["network"] = res.timings["total"] = time.perf_counter() - t0
-    return res
 
 
-def _name(vessels: list[dict], names_map, source: str) -> None:
+def _name(vessels: list[MeasuredVessel], names_map, source: str) -> None:
     """Unique names: the label, numbered from the inlet (by path distance) where a label has several
     vessels (R-MCA-1, R-MCA-2, ...); then patient.yaml `geometry_options.names`. Sorts the list by
     distance from the inlet."""
-    vessels.sort(key=lambda v: (v["dist"], v["from"], v["to"]))
-    by_label: dict[str, list[dict]] = {}
+    vessels.sort(key=lambda v: (v.dist_mm, v.from_node, v.to_node))
+    by_label: dict[str, list[MeasuredVessel]] = {}
     for v in vessels:
-        by_label.setdefault(v["label"], []).append(v)
+        by_label.setdefault(v.label, []).append(v)
     for lab_, vs in by_label.items():
         for i, v in enumerate(vs, 1):
-            v["name"] = lab_ if len(vs) == 1 else f"{lab_}-{i}"
+            v.name = lab_ if len(vs) == 1 else f"{lab_}-{i}"
     if names_map:
-        known = {v["name"] for v in vessels}
+        known = {v.name for v in vessels}
         unknown = sorted(set(names_map) - known)
         if unknown:
             raise InputError(f"no generated vessel called {unknown}; the generated names are R-ICA, CoW-1, "
                              "R-MCA-1, ... (network.json)", source=source, field="geometry_options.names")
         for v in vessels:
-            v["name"] = str(names_map.get(v["name"], v["name"]))
-        if len({v["name"] for v in vessels}) != len(vessels):
+            v.name = str(names_map.get(v.name, v.name))
+        if len({v.name for v in vessels}) != len(vessels):
             raise InputError("renaming gives two vessels one name", source=source, field="geometry_options.names")
 
 
@@ -561,63 +569,33 @@ TERRITORY_COLOURS = {"R-MCA": "#d62728", "L-MCA": "#ff7f0e", "R-ACA": "#1f77b4",
 TRUNK_COLOUR, COW_COLOUR = "#000000", "#7f7f7f"
 
 
-def qc_png(res, out_png, *, title: str = "") -> str | None:
+def qc_png(res: MeasuredNetwork, out_png, *, title: str = "") -> str | None:
     """qc.png for a tree (no surface): three projections of the centerlines (from above, from the
     front, from the right), coloured by territory, width ~ radius, inlets marked with label and radius,
     QC-flagged vessels marked. Returns None, or why it could not be drawn (the stage goes on)."""
     try:
-        import matplotlib
+        import matplotlib  # deferred: matplotlib takes half a second to import, only the QC figure needs it
 
         matplotlib.use("Agg", force=False)
-        import matplotlib.pyplot as plt
+        import matplotlib.pyplot as plt  # deferred: as matplotlib
 
         fr = res.info.get("frame")
         basis = (np.array([fr["right"], fr["anterior"], fr["superior"]]) if fr else np.eye(3))
         names = ("right", "anterior", "superior") if fr else ("x", "y", "z")
         views = ((0, 1, "from above"), (0, 2, "from the front"), (1, 2, "from the right"))
         fig, axes = plt.subplots(1, 3, figsize=(18, 6.5), dpi=100)
-        node_xyz = {n["id"]: np.asarray(n["xyz_mm"], float) for n in res.nodes}
-        flagged = [v for v in res.vessels if v.get("qc_flags")]
+        flagged = [v for v in res.vessels if v.qc_flags]
         for ax, (i, j, what) in zip(axes, views):
-            for v in sorted(res.vessels, key=lambda v: v["r_mean_mm"]):
-                p = np.asarray(v["_xyz"], float) @ basis.T
-                terr = v.get("territory") or ""
-                col = TERRITORY_COLOURS.get(terr, COW_COLOUR if v["label"] == CODE0_LABEL else TRUNK_COLOUR)
-                ax.plot(p[:, i], p[:, j], color=col, lw=0.4 + 1.6 * float(v["r_mean_mm"]), solid_capstyle="round")
-            for v in flagged:
-                m = np.asarray(v["_xyz"], float)[len(v["_xyz"]) // 2] @ basis.T
-                ax.plot(m[i], m[j], "x", color="magenta", ms=8, mew=2)
-                ax.annotate(v["name"], (m[i], m[j]), fontsize=7, color="magenta")
-            for n in res.nodes:
-                if n["kind"] == "inlet":
-                    p = node_xyz[n["id"]] @ basis.T
-                    ax.plot(p[i], p[j], "v", color="red", ms=9)
-            for inl in res.info.get("inlets", []):
-                p = np.asarray(inl["xyz_mm"], float) @ basis.T
-                ax.annotate(f"{inl['label'] or inl['node']} r {inl['r_mm']:.2f}", (p[i], p[j]), fontsize=8,
-                            color="red", xytext=(4, -10), textcoords="offset points")
+            _draw_view(ax, res, basis, (i, j), flagged)
             ax.set_aspect("equal")
             ax.set_xlabel(f"{names[i]} (mm)")
             ax.set_ylabel(f"{names[j]} (mm)")
             ax.set_title(what, fontsize=10)
-        from matplotlib.lines import Line2D
-
-        length = {}
-        for v in res.vessels:
-            k = v.get("territory") or ("CoW" if v["label"] == CODE0_LABEL else "trunks (ICA, BA)")
-            length[k] = length.get(k, 0.0) + float(v["length_mm"])
-        handles = [Line2D([], [], color=TERRITORY_COLOURS[t], lw=3, label=f"{t} ({length.get(t, 0) / 1000:.2f} m)")
-                   for t in TERRITORIES]
-        cow_m = length.get("CoW", 0) / 1000
-        handles += [Line2D([], [], color=COW_COLOUR, lw=3, label=f"CoW, other code 0 ({cow_m:.2f} m)"),
-                    Line2D([], [], color=TRUNK_COLOUR, lw=3, label="inlet trunks"),
-                    Line2D([], [], color="red", marker="v", ls="", label="inlets"),
-                    Line2D([], [], color="magenta", marker="x", ls="", label="radius QC flag")]
-        fig.legend(handles=handles, loc="lower center", ncol=5, fontsize=9, frameon=False)
-        total = sum(float(v["length_mm"]) for v in res.vessels)
+        fig.legend(handles=_legend(res), loc="lower center", ncol=5, fontsize=9, frameon=False)
+        total = sum(float(v.length_mm) for v in res.vessels)
         fig.suptitle(f"{title}: {len(res.vessels)} vessels, {total / 1000:.2f} m, "
-                     f"{sum(n['kind'] == 'outlet' for n in res.nodes)} outlets, "
-                     f"{sum(n['kind'] == 'inlet' for n in res.nodes)} inlets, {len(flagged)} radius QC flags "
+                     f"{sum(n.kind == OUTLET for n in res.nodes)} outlets, "
+                     f"{sum(n.kind == INLET for n in res.nodes)} inlets, {len(flagged)} radius QC flags "
                      "(width ~ radius; right = anterior x superior, docs/geometry.md SWC)", fontsize=11)
         fig.tight_layout(rect=(0, 0.06, 1, 0.95))
         out_png = Path(out_png)
@@ -628,3 +606,45 @@ def qc_png(res, out_png, *, title: str = "") -> str | None:
         return None
     except Exception as exc:  # noqa: BLE001 - the QC figure must never stop the stage
         return f"QC figure could not be drawn ({type(exc).__name__}: {exc})"
+
+
+def _draw_view(ax, res: MeasuredNetwork, basis: np.ndarray, axes_ij: tuple[int, int], flagged) -> None:
+    """One projection (coordinates `basis` @ xyz, axes i, j): centerlines by territory, width ~ radius,
+    QC-flagged vessels and inlets marked."""
+    i, j = axes_ij
+    node_xyz = {n.id: np.asarray(n.xyz_mm, float) for n in res.nodes}
+    for v in sorted(res.vessels, key=lambda v: v.r_mean_mm):
+        p = np.asarray(v.centerline_mm, float) @ basis.T
+        terr = v.territory or ""
+        col = TERRITORY_COLOURS.get(terr, COW_COLOUR if v.label == CODE0_LABEL else TRUNK_COLOUR)
+        ax.plot(p[:, i], p[:, j], color=col, lw=0.4 + 1.6 * float(v.r_mean_mm), solid_capstyle="round")
+    for v in flagged:
+        m = np.asarray(v.centerline_mm, float)[len(v.centerline_mm) // 2] @ basis.T
+        ax.plot(m[i], m[j], "x", color="magenta", ms=8, mew=2)
+        ax.annotate(v.name, (m[i], m[j]), fontsize=7, color="magenta")
+    for n in res.nodes:
+        if n.kind == INLET:
+            p = node_xyz[n.id] @ basis.T
+            ax.plot(p[i], p[j], "v", color="red", ms=9)
+    for inl in res.info.get("inlets", []):
+        p = np.asarray(inl["xyz_mm"], float) @ basis.T
+        ax.annotate(f"{inl['label'] or inl['node']} r {inl['r_mm']:.2f}", (p[i], p[j]), fontsize=8,
+                    color="red", xytext=(4, -10), textcoords="offset points")
+
+
+def _legend(res: MeasuredNetwork) -> list:
+    """Legend entries: each territory with its total vessel length (m), the rest, the markers."""
+    from matplotlib.lines import Line2D  # deferred: matplotlib, only the QC figure needs it
+
+    length = {}
+    for v in res.vessels:
+        k = v.territory or ("CoW" if v.label == CODE0_LABEL else "trunks (ICA, BA)")
+        length[k] = length.get(k, 0.0) + float(v.length_mm)
+    handles = [Line2D([], [], color=TERRITORY_COLOURS[t], lw=3, label=f"{t} ({length.get(t, 0) / 1000:.2f} m)")
+               for t in TERRITORIES]
+    cow_m = length.get("CoW", 0) / 1000
+    handles += [Line2D([], [], color=COW_COLOUR, lw=3, label=f"CoW, other code 0 ({cow_m:.2f} m)"),
+                Line2D([], [], color=TRUNK_COLOUR, lw=3, label="inlet trunks"),
+                Line2D([], [], color="red", marker="v", ls="", label="inlets"),
+                Line2D([], [], color="magenta", marker="x", ls="", label="radius QC flag")]
+    return handles

@@ -4,8 +4,7 @@ Coordinates are ITK physical coordinates: millimetres, LPS. A label map is held 
 (z, y, x) order with the affine that maps a voxel index (i, j, k) = (x, y, z) to LPS mm:
 ``xyz = origin + direction @ (spacing * ijk)``.
 
-TopCoW ids (Yang et al., arXiv:2312.17670; shared/reference/physics.md): 1 BA, 2 R-PCA, 3 L-PCA,
-4 R-ICA, 5 R-MCA, 6 L-ICA, 7 L-MCA, 8 R-Pcom, 9 L-Pcom, 10 Acom, 11 R-ACA, 12 L-ACA, 15 third A2.
+A label map whose ids are all TopCoW ids (anatomy.TOPCOW_LABELS) is read as a TopCoW label map.
 """
 
 from __future__ import annotations
@@ -16,17 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ..anatomy import TOPCOW_LABELS
 from ..errors import InputError
 from .atomic import atomic_path
-
-TOPCOW_LABELS = {
-    1: "BA", 2: "R-PCA", 3: "L-PCA", 4: "R-ICA", 5: "R-MCA", 6: "L-ICA", 7: "L-MCA",
-    8: "R-PComm", 9: "L-PComm", 10: "AComm", 11: "R-ACA", 12: "L-ACA", 15: "A2-3rd",
-}
-#: labels whose vessels are inlets of the circle of Willis (each system keeps its own inlet)
-TOPCOW_INLETS = (4, 6, 1)
-#: communicating arteries: the vessels that close the loops of the circle
-TOPCOW_COMMUNICATING = (8, 9, 10)
 
 LABELMAP_SUFFIXES = (".nii", ".nii.gz", ".nrrd", ".nhdr", ".mha", ".mhd")
 

@@ -1,4 +1,5 @@
-"""`network.json` and `vessels.csv` (docs/contracts.md), and vessel tables users bring.
+"""`network.json` and `vessels.csv` (docs/contracts.md), and `read_network_spec`, the one reader of a
+vessel network file (network.json or a vessel table) into a NetworkSpec (io/vessel_table.py).
 
 network.json::
 
@@ -26,8 +27,7 @@ from ..errors import InputError
 from ..params import check_number
 from .atomic import atomic_write_text
 from .jsonfile import read_json
-from .vessel_table import MM_COLUMNS
-from .vessel_table import read_vessel_table as read_rows
+from .vessel_table import MM_COLUMNS, NetworkSpec, read_vessel_table
 
 VESSEL_FIELDS = ("name", "label", "from", "to", "length_mm", "r_proximal_mm", "r_distal_mm", "taper_k_per_cm",
                  "source")
@@ -52,7 +52,7 @@ def network_dict(nodes, vessels, *, source: str = "", warnings=(), patient: str 
         for k in ("length_mm", "r_proximal_mm", "r_distal_mm", "taper_k_per_cm") + EXTRA_FIELDS:
             if d.get(k) is not None:
                 d[k] = round(float(d[k]), 6)
-        cl = v.get("_xyz") if v.get("_xyz") is not None else v.get(CENTERLINE_FIELD)
+        cl = v.get(CENTERLINE_FIELD)
         if cl is not None and len(cl):
             d[CENTERLINE_FIELD] = [[round(float(c), 2) for c in p] for p in cl]
         out_v.append(d)
@@ -176,26 +176,19 @@ def check_ranges(d: dict, *, source) -> None:
                              where=f"vessel {v.get('name')!r}: ")
 
 
-def read_vessel_table(path) -> dict:
-    """A vessel table (CSV/TSV, columns as vessels.csv; r_distal_mm, label, taper_k_per_cm optional)
-    -> network dict. Node kinds from the topology (a node only leaving = inlet, only entering = outlet).
-    Parsing and checks are `io.vessel_table.read_vessel_table`'s (one reader for every vessel table)."""
+#: the network file kinds read_network_spec takes, as patient.yaml names them
+NETWORK_FILE_KINDS = ("network_json", "vessel_table")
 
+
+def read_network_spec(path, *, kind: str | None = None) -> NetworkSpec:
+    """A network.json (checked: validate_network, check_ranges; node positions kept) or a vessel table
+    (CSV/TSV, io/vessel_table.read_vessel_table) -> NetworkSpec in mm; `.to_network()` gives the CGS
+    Network. kind: "network_json" or "vessel_table"; None: from the suffix (.json is network.json)."""
     path = Path(path)
-    vessels = []
-    for r in read_rows(path):
-        L, rp, rd = r["length_cm"] * 10.0, r["r_proximal_cm"] * 10.0, r["r_distal_cm"] * 10.0
-        vessels.append({"name": r["name"], "label": r["label"], "from": r["from"], "to": r["to"],
-                        "length_mm": L, "r_proximal_mm": rp, "r_distal_mm": rd,
-                        "taper_k_per_cm": math.log(rp / rd) / (L / 10.0), "source": r["source"]})
-    ins: dict[str, int] = {}
-    outs: dict[str, int] = {}
-    for v in vessels:
-        outs[v["from"]] = outs.get(v["from"], 0) + 1
-        ins[v["to"]] = ins.get(v["to"], 0) + 1
-    nodes = []
-    for n in dict.fromkeys([x for v in vessels for x in (v["from"], v["to"])]):
-        deg = ins.get(n, 0) + outs.get(n, 0)
-        kind = "junction" if deg > 1 else ("inlet" if outs.get(n) else "outlet")
-        nodes.append({"id": n, "kind": kind, "xyz_mm": None})
-    return network_dict(nodes, vessels, source=path.name)
+    if kind is None:
+        kind = "network_json" if path.suffix.lower() == ".json" else "vessel_table"
+    if kind not in NETWORK_FILE_KINDS:
+        raise ValueError(f"kind {kind!r}; accepted: {', '.join(NETWORK_FILE_KINDS)}")
+    if kind == "vessel_table":
+        return read_vessel_table(path)
+    return NetworkSpec.from_network_dict(read_network(path), source=str(path))

@@ -1,19 +1,26 @@
-"""Vessel tables (CSV), the `vessels.csv` contract of docs/contracts.md: one row per vessel.
+"""The network spec every vessel network is read into (network.json, vessel tables), and the vessel-table reader.
 
+A `NetworkSpec` is a network as the files give it, in mm: vessels (`VesselSpec`: name, label, end
+nodes, length and end radii) and nodes (`NodeSpec`: id, kind, LPS mm position where the file has
+one). `NetworkSpec.to_network()` gives the CGS `network.Network` the solver takes, with the node
+positions. The one reader of both file kinds is `io.network_json.read_network_spec`.
+
+Vessel tables (CSV/TSV), the `vessels.csv` contract of docs/contracts.md, one row per vessel.
 Columns: name, label, from, to, length_mm, r_proximal_mm, r_distal_mm; optional taper_k_per_cm
 (checked against the radii), source, and the geometry stage's descriptive columns (tortuosity,
-r_mean_mm, r_median_mm, r_inscribed_mean_mm, qc_flags), which are accepted and not used. Units are
-mm here and converted to cm on reading.
+r_mean_mm, r_median_mm, r_inscribed_mean_mm, qc_flags), which are accepted and not used.
 """
 
 from __future__ import annotations
 
 import csv
 import math
+from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import InputError
-from ..network import VESSEL_SPEC
+from ..network import VESSEL_SPEC, Friction, Network, Vessel, Wall
 from ..params import check_number
 from ..units import MM_CM
 
@@ -28,8 +35,100 @@ OPTIONAL = ("label", "r_distal_mm", "taper_k_per_cm", "source", "tortuosity", "r
             "r_inscribed_mean_mm", "qc_flags")
 
 
-def read_vessel_table(path) -> list[dict]:
-    """Rows as dicts in CGS: name, label, from, to, length_cm, r_proximal_cm, r_distal_cm."""
+@dataclass(frozen=True)
+class VesselSpec:
+    """A vessel as a network file gives it: length_mm (mm), r_proximal_mm and r_distal_mm (mm, the
+    radii at x = 0 and x = L of r(x) = r_p exp(-k x), thesis eq. 2.11), from `from_node` to `to_node`."""
+
+    name: str
+    from_node: str
+    to_node: str
+    length_mm: float
+    r_proximal_mm: float
+    r_distal_mm: float
+    label: str = ""
+    source: str = ""
+
+    @property
+    def taper_k_per_cm(self) -> float:
+        """k = ln(r_p / r_d) / L (1/cm), thesis eq. 2.11b."""
+        return math.log(self.r_proximal_mm / self.r_distal_mm) / (self.length_mm * MM_CM)
+
+
+@dataclass(frozen=True)
+class NodeSpec:
+    """A node: id, kind (inlet, outlet, junction) and its position xyz_mm (LPS mm; None where unknown)."""
+
+    id: str
+    kind: str
+    xyz_mm: tuple[float, float, float] | None = None
+
+
+@dataclass(frozen=True)
+class NetworkSpec:
+    """A vessel network in mm as read from a file (`source`), before any set-up."""
+
+    vessels: tuple[VesselSpec, ...]
+    nodes: tuple[NodeSpec, ...]
+    source: str = ""
+
+    @classmethod
+    def from_vessels(cls, vessels, *, source: str = "") -> "NetworkSpec":
+        """The spec of these vessels, node kinds from the topology (a node only leaving = inlet, only
+        entering = outlet, more than one vessel = junction), positions unknown."""
+        vessels = tuple(vessels)
+        ins: dict[str, int] = {}
+        outs: dict[str, int] = {}
+        for v in vessels:
+            outs[v.from_node] = outs.get(v.from_node, 0) + 1
+            ins[v.to_node] = ins.get(v.to_node, 0) + 1
+        nodes = []
+        for n in dict.fromkeys(x for v in vessels for x in (v.from_node, v.to_node)):
+            deg = ins.get(n, 0) + outs.get(n, 0)
+            nodes.append(NodeSpec(id=n, kind="junction" if deg > 1 else ("inlet" if outs.get(n) else "outlet")))
+        return cls(vessels=vessels, nodes=tuple(nodes), source=source)
+
+    @classmethod
+    def from_network_dict(cls, net: Mapping, *, source: str = "") -> "NetworkSpec":
+        """The spec of a checked network.json dict (io/network_json.read_network); r_distal_mm defaults to
+        r_proximal_mm; node positions kept."""
+        vessels = tuple(VesselSpec(name=v["name"], label=v.get("label", ""), from_node=str(v["from"]),
+                                   to_node=str(v["to"]), length_mm=float(v["length_mm"]),
+                                   r_proximal_mm=float(v["r_proximal_mm"]),
+                                   r_distal_mm=float(v.get("r_distal_mm") or v["r_proximal_mm"]),
+                                   source=v.get("source", "")) for v in net["vessels"])
+        nodes = tuple(NodeSpec(id=str(n["id"]), kind=n["kind"],
+                               xyz_mm=None if n.get("xyz_mm") is None else tuple(float(c) for c in n["xyz_mm"]))
+                      for n in net["nodes"])
+        return cls(vessels=vessels, nodes=nodes, source=source)
+
+    def node_xyz_mm(self) -> dict[str, tuple[float, float, float]]:
+        return {n.id: n.xyz_mm for n in self.nodes if n.xyz_mm is not None}
+
+    def to_network(self, *, wall: Wall, friction: Friction, source=None) -> Network:
+        """The CGS Network (lengths and radii mm -> cm), every vessel with the default wall and friction,
+        node positions kept; `source` names the set-up in messages (default: the spec's file)."""
+        vessels = []
+        for v in self.vessels:
+            d = {"name": v.name, "from": v.from_node, "to": v.to_node, "length_cm": v.length_mm * MM_CM,
+                 "r_proximal_cm": v.r_proximal_mm * MM_CM, "r_distal_cm": v.r_distal_mm * MM_CM, "label": v.label}
+            vessels.append(Vessel.from_dict(d, default_wall=wall, default_friction=friction,
+                                            source=source or self.source))
+        return Network(vessels=tuple(vessels), node_xyz_mm=self.node_xyz_mm())
+
+    def network_rows(self) -> tuple[list[dict], list[dict]]:
+        """(nodes, vessels) as io/network_json.network_dict takes them (the vessel-table fields only)."""
+        nodes = [{"id": n.id, "kind": n.kind, "xyz_mm": None if n.xyz_mm is None else list(n.xyz_mm)}
+                 for n in self.nodes]
+        vessels = [{"name": v.name, "label": v.label, "from": v.from_node, "to": v.to_node, "length_mm": v.length_mm,
+                    "r_proximal_mm": v.r_proximal_mm, "r_distal_mm": v.r_distal_mm,
+                    "taper_k_per_cm": v.taper_k_per_cm, "source": v.source} for v in self.vessels]
+        return nodes, vessels
+
+
+def read_vessel_table(path) -> NetworkSpec:
+    """A vessel table (CSV/TSV, columns as vessels.csv) -> NetworkSpec (mm); node kinds from the
+    topology, no positions. InputError names the file, row and column of anything not accepted."""
     path = Path(path)
     try:
         text = path.read_text()
@@ -88,16 +187,7 @@ def read_vessel_table(path) -> list[dict]:
         if r["from"].strip() == r["to"].strip():
             raise InputError(f"row {i} (vessel '{r['name']}'): starts and ends at node '{r['from']}'",
                              source=str(path), field="to")
-        out.append({"name": r["name"].strip(), "label": (r.get("label") or "").strip(),
-                    "from": r["from"].strip(), "to": r["to"].strip(), "length_cm": L * MM_CM,
-                    "r_proximal_cm": rp * MM_CM, "r_distal_cm": rd * MM_CM,
-                    "source": (r.get("source") or "").strip() or "table"})
-    return out
-
-
-def rows_from_network(net: dict) -> list[dict]:
-    """Vessel rows (CGS) from a network dict (network.json, docs/contracts.md), for building cases."""
-    return [{"name": v["name"], "label": v.get("label", ""), "from": str(v["from"]), "to": str(v["to"]),
-             "length_cm": float(v["length_mm"]) * MM_CM, "r_proximal_cm": float(v["r_proximal_mm"]) * MM_CM,
-             "r_distal_cm": float(v.get("r_distal_mm") or v["r_proximal_mm"]) * MM_CM,
-             "source": v.get("source", "")} for v in net["vessels"]]
+        out.append(VesselSpec(name=r["name"].strip(), label=(r.get("label") or "").strip(),
+                              from_node=r["from"].strip(), to_node=r["to"].strip(), length_mm=L, r_proximal_mm=rp,
+                              r_distal_mm=rd, source=(r.get("source") or "").strip() or "table"))
+    return NetworkSpec.from_vessels(out, source=str(path))

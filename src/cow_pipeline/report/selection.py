@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..io.labelmap import TOPCOW_LABELS
+from ..anatomy import TOPCOW_LABELS
 
 MAX_SHOWN = 24
 N_LARGEST = 8
