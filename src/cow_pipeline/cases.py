@@ -556,8 +556,6 @@ def _auto_tree(node, r_root, R_target, p_out, tree_opts, *, blood, src):
     lrr (every length scales with it), and steps with r_min (whole generations come and go), so: for
     each candidate r_min (AUTO_TREE_R_MIN_CM, below the root) the lrr that meets R_target exactly; keep
     the pair whose lrr is closest to the given (default 50) in ratio."""
-    import math
-
     base = StructuredTreeOutlet.from_dict({"kind": "structured_tree", "node": node, "r_root_cm": r_root,
                                            "p_out_dyn_cm2": p_out, **tree_opts}, source=src,
                                           block="outlets_auto.tree")

@@ -14,6 +14,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Mapping
 
+import numpy as np
+
 from .errors import InputError
 from .params import Param, parse_block
 from .physics import wall as wall_law
@@ -234,16 +236,12 @@ class Vessel:
 
     def r0_cm(self, x_cm):
         """Undeformed radius at x (array-friendly)."""
-        import numpy as np
-
         x = np.asarray(x_cm, dtype=float)
         if self.taper == "exponential":
             return self.r_proximal_cm * np.exp(-self.taper_k_per_cm * x)
         return self.r_proximal_cm + (self.r_distal_cm - self.r_proximal_cm) * x / self.length_cm
 
     def dr0_dx(self, x_cm):
-        import numpy as np
-
         x = np.asarray(x_cm, dtype=float)
         if self.taper == "exponential":
             return -self.taper_k_per_cm * self.r0_cm(x)

@@ -1,4 +1,10 @@
-"""Wall laws: identities of the tube-law family checked by finite differences and by hand values."""
+"""Wall laws: identities of the tube-law family checked by finite differences, quadrature and by hand values.
+
+The compiled functions tested here (physics/wall.py's stretch, stretch_power, pressure_of_stretch,
+wave_speed_of_stretch, wave_speed_sq_of_stretch, pressure_slope, riemann_phi_of_speed,
+pressure_flux_and_taper_source, pressure_taper_slope, phi_taper_slope, area_from_pressure, wave_speed) are
+the ones the solver's kernels inline; the references are the laws as the literature writes them
+(thesis (2.10), the beta form of Formaggia/Alastruey) and derivatives taken numerically."""
 
 import math
 
@@ -112,3 +118,152 @@ def test_olufsen_fit_is_one_function_for_the_network_wall_and_the_tree():
     assert float(wall.olufsen_eh_over_r0(r, *k)) == pytest.approx(eh, rel=1e-14)
     assert TreeGeometry(r_root_cm=r).eh_over_r(r) == pytest.approx(eh, rel=1e-14)
     assert float(Wall().f_dyn_cm2(r)) == pytest.approx(4.0 / 3.0 * eh, rel=1e-14)
+
+
+# ---- the kernels' forms (physics/wall.py's compiled functions that solver/kernels.py inlines) ----------
+
+def _literature_p(A, A0, f, law, p0=0.0):
+    """p(A) as the literature writes it: Olufsen 2000 / thesis (2.10) p - p0 = f (1 - sqrt(A0/A)); the
+    sqrt (beta) law p - p0 = f (sqrt(A/A0) - 1)."""
+    return p0 + (f * (1.0 - math.sqrt(A0 / A)) if law < 0 else f * (math.sqrt(A / A0) - 1.0))
+
+
+def _kernel_p(A, A0, f, law, p0=0.0):
+    """p(A) the way the kernels evaluate it (solver/kernels.py _end_state)."""
+    sl = wall.stretch_power(wall.stretch(A, 1.0 / A0), law)
+    return wall.pressure_of_stretch(sl, f, law, p0)
+
+
+def _kernel_flux(A, A0, f, law, tap1=0.0, tap2=0.0):
+    """(B, T) the way the kernels evaluate them (solver/kernels.py _flux_source)."""
+    bco = wall.pressure_flux_coefficient(f, A0, law, RHO)
+    return wall.pressure_flux_and_taper_source(wall.stretch(A, 1.0 / A0), bco, tap1, tap2, law > 0)
+
+
+@pytest.mark.parametrize("law", [-1, +1])
+def test_kernel_pressure_is_the_literature_law_and_inverts(law):
+    A0, f, p0 = 0.08, 2.0e6, 1330.0
+    # by hand at A = 4 A0 (s = 2): Olufsen p - p0 = f (1 - 1/2) = f/2; sqrt p - p0 = f (2 - 1) = f
+    assert _kernel_p(4 * A0, A0, f, law, p0) == pytest.approx(p0 + (0.5 * f if law < 0 else f), rel=1e-15)
+    for A in (0.03, 0.07, 0.08, 0.1, 0.2):
+        assert _kernel_p(A, A0, f, law, p0) == pytest.approx(_literature_p(A, A0, f, law, p0), rel=1e-13)
+    for p in (-4.0e5, -1.0e4, 0.0, 5.0e4, 2.0e5):  # p(A(p)) = p, within the law's range
+        A = wall.area_from_pressure(p, A0, f, law, p0)
+        assert A > 0
+        assert _kernel_p(A, A0, f, law, p0) == pytest.approx(p, rel=1e-12, abs=1e-9 * f)
+    # Olufsen's law has no area above p0 + f (its asymptote), the sqrt law none below p0 - f (A = 0)
+    assert wall.area_from_pressure(p0 + (1.01 * f if law < 0 else -1.01 * f), A0, f, law, p0) == -1.0
+
+
+@pytest.mark.parametrize("law", [-1, +1])
+def test_kernel_wave_speed_and_dp_dA_are_those_of_the_law(law):
+    """c^2 = (A/rho) dp/dA and dp/dA = rho c^2 / A, dp/dA by central differences of the literature law;
+    the kernels' three evaluations of c (from c0, from c0^2, from A and f) agree."""
+    A0, f = 0.08, 2.0e6
+    c0 = float(wall.wave_speed0(f, RHO))
+    assert c0 == pytest.approx(math.sqrt(f / (2 * RHO)), rel=1e-15)
+    for A in (0.05, 0.08, 0.12):
+        h = 1e-6 * A
+        dpdA = (_literature_p(A + h, A0, f, law) - _literature_p(A - h, A0, f, law)) / (2 * h)
+        sl = wall.stretch_power(wall.stretch(A, 1.0 / A0), law)
+        c = wall.wave_speed_of_stretch(sl, c0)
+        c2 = wall.wave_speed_sq_of_stretch(sl, c0)
+        assert c * c == pytest.approx(A / RHO * dpdA, rel=1e-8)
+        assert c2 == pytest.approx(c * c, rel=1e-14)
+        assert wall.wave_speed(A, A0, f, law, RHO) == pytest.approx(c, rel=1e-14)
+        assert wall.pressure_slope(A, c2, RHO) == pytest.approx(dpdA, rel=1e-8)
+
+
+@pytest.mark.parametrize("law", [-1, +1])
+def test_kernel_riemann_phi_integrates_c_over_A(law):
+    """Phi(A) = int_{A0}^{A} c/A dA, c from the literature law's dp/dA (Olufsen: f sqrt(A0) / (2 A^1.5);
+    sqrt: f / (2 sqrt(A A0))); Phi inverts (area_from_phi) and W = u + Phi gives u back."""
+    from scipy.integrate import quad
+
+    A0, f = 0.08, 2.0e6
+    c0 = float(wall.wave_speed0(f, RHO))
+
+    def c_lit(a):
+        dpdA = f * math.sqrt(A0) / (2 * a**1.5) if law < 0 else f / (2 * math.sqrt(a * A0))
+        return math.sqrt(a / RHO * dpdA)
+
+    for A in (0.04, 0.08, 0.13):
+        sl = wall.stretch_power(wall.stretch(A, 1.0 / A0), law)
+        phi = wall.riemann_phi_of_speed(wall.wave_speed_of_stretch(sl, c0), c0, law)
+        assert phi == pytest.approx(quad(lambda a: c_lit(a) / a, A0, A)[0], rel=1e-10, abs=1e-9 * c0)
+        assert wall.area_from_phi(phi, A0, f, law, RHO) == pytest.approx(A, rel=1e-12)
+
+
+@pytest.mark.parametrize("law", [-1, +1])
+def test_kernel_flux_derivative_is_c_squared(law):
+    """dB/dA = (A/rho) dp/dA = c^2 (B(A0) = 0), so the momentum flux F = q^2/A + B has dF/dA = c^2 - u^2 and
+    the flux Jacobian [[0, 1], [c^2 - u^2, 2u]] the eigenvalues u +- c (the characteristic speeds)."""
+    A0, f = 0.08, 2.0e6
+    assert _kernel_flux(A0, A0, f, law)[0] == 0.0
+    q = 3.0
+    for A in (0.05, 0.08, 0.12):
+        h = 1e-6 * A
+        dpdA = (_literature_p(A + h, A0, f, law) - _literature_p(A - h, A0, f, law)) / (2 * h)
+        c2 = A / RHO * dpdA
+        dBdA = (_kernel_flux(A + h, A0, f, law)[0] - _kernel_flux(A - h, A0, f, law)[0]) / (2 * h)
+        assert dBdA == pytest.approx(c2, rel=1e-7)
+        F = [q * q / a + _kernel_flux(a, A0, f, law)[0] for a in (A - h, A + h)]
+        u = q / A
+        dFdA = (F[1] - F[0]) / (2 * h)
+        assert dFdA == pytest.approx(c2 - u * u, rel=1e-7)
+        lam = np.sort(np.linalg.eigvals(np.array([[0.0, 1.0], [dFdA, 2 * u]])))
+        np.testing.assert_allclose(lam, [u - math.sqrt(c2), u + math.sqrt(c2)], rtol=1e-7)
+
+
+def _tapered(x):
+    """A tapered vessel with a non-uniform wall and an arbitrary strained state along x [cm]:
+    A0, A0', f, f', A."""
+    A00, f00 = 0.1, 1.5e6
+    A0, dA0 = A00 * (1 - 0.3 * x) ** 2, -0.6 * A00 * (1 - 0.3 * x)
+    f, df = f00 * (1 + 0.4 * x), 0.4 * f00
+    A = A0 * (1.15 + 0.05 * x)
+    return A0, dA0, f, df, A
+
+
+@pytest.mark.parametrize("law", [-1, +1])
+def test_kernel_taper_source_is_the_conservative_form_remainder(law):
+    """T = dB/dx - (A/rho) dp/dx with total x-derivatives of B(A(x), A0(x), f(x)) and p(A(x), A0(x), f(x))
+    (central differences along a tapered vessel): the conservative form (2.17) then equals the
+    non-conservative momentum balance. At rest (A = A0) T = 0 exactly (well-balanced)."""
+    x, h = 0.7, 1e-5
+    A0, dA0, f, df, A = _tapered(x)
+    tap1, tap2 = wall.taper_coefficients(law, f, df, A0, dA0, RHO)
+    B = [_kernel_flux(a, a0, ff, law)[0] for a0, _, ff, _, a in (_tapered(x - h), _tapered(x + h))]
+    p = [_literature_p(a, a0, ff, law) for a0, _, ff, _, a in (_tapered(x - h), _tapered(x + h))]
+    expected = (B[1] - B[0]) / (2 * h) - A / RHO * (p[1] - p[0]) / (2 * h)
+    assert _kernel_flux(A, A0, f, law, tap1, tap2)[1] == pytest.approx(expected, rel=1e-6)
+    assert _kernel_flux(A0, A0, f, law, tap1, tap2)[1] == 0.0
+
+
+@pytest.mark.parametrize("law", [-1, +1])
+def test_kernel_taper_slopes_of_p_and_phi_at_fixed_area(law):
+    """dp/dx and dPhi/dx at fixed A (the outgoing invariant's source, solver/kernels.py) against central
+    differences of the literature law and of Phi = int c/A dA along a tapered vessel."""
+    x, h = 0.7, 1e-5
+    A0, dA0, f, df, A = _tapered(x)
+    a0r, fr = dA0 / A0, df / f
+
+    def phi_at(xx):
+        a0, _, ff, _, _ = _tapered(xx)
+        c0 = math.sqrt(ff / (2 * RHO))
+        c = c0 * (A / a0) ** (law / 4)  # c^2 = c0^2 (A/A0)^(L/2)
+        return 4 * law * (c - c0)
+
+    dpdx = (_literature_p(A, *_tapered(x + h)[0:3:2], law) - _literature_p(A, *_tapered(x - h)[0:3:2], law)) / (2 * h)
+    sl = wall.stretch_power(wall.stretch(A, 1.0 / A0), law)
+    assert wall.pressure_taper_slope(sl, f, law, a0r, fr) == pytest.approx(dpdx, rel=1e-7)
+    c0 = float(wall.wave_speed0(f, RHO))
+    c = wall.wave_speed_of_stretch(sl, c0)
+    assert wall.phi_taper_slope(c, c0, law, a0r, fr) == pytest.approx((phi_at(x + h) - phi_at(x - h)) / (2 * h),
+                                                                      rel=1e-7)
+
+
+def test_pressure_flux_coefficients_per_point():
+    f, A0, law = np.array([1.0e6, 2.0e6]), np.array([0.1, 0.2]), np.array([1, -1], dtype=np.int64)
+    np.testing.assert_allclose(wall.pressure_flux_coefficients(f, A0, law, RHO),
+                               [1.0e6 * 0.1 / (3 * RHO), 2.0e6 * 0.2 / RHO], rtol=1e-15)

@@ -49,7 +49,7 @@ class CenterlinePath:
 def read_centerline_polydata(path, poly=None):
     """Polylines with radius -> list of CenterlinePath (LPS mm)."""
     import vtk  # deferred: VTK takes a second to import, and only centerline files need it here
-    from vtk.util.numpy_support import vtk_to_numpy
+    from vtk.util.numpy_support import vtk_to_numpy  # deferred: as above
 
     path = Path(path)
     if poly is None:

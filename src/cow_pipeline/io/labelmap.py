@@ -9,7 +9,9 @@ A label map whose ids are all TopCoW ids (anatomy.TOPCOW_LABELS) is read as a To
 
 from __future__ import annotations
 
+import gzip
 import warnings
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -75,9 +77,6 @@ class LabelMap:
 
 def _check_complete(path: Path) -> None:
     """ITK reads a truncated .gz or .nii without complaint (the missing voxels come back as zeros)."""
-    import gzip
-    import zlib
-
     name = path.name.lower()
     if name.endswith(".gz"):
         try:
@@ -88,7 +87,7 @@ def _check_complete(path: Path) -> None:
             raise InputError(f"the compressed file is truncated or corrupt ({exc}); expected a complete "
                              "NIfTI (.nii.gz) label map", source=str(path)) from None
     elif name.endswith(".nii"):
-        import SimpleITK as sitk
+        import SimpleITK as sitk  # deferred: ~0.5 s to import, only label-map inputs need it
 
         try:
             r = sitk.ImageFileReader()
@@ -107,7 +106,7 @@ def _check_complete(path: Path) -> None:
 
 def read_labelmap(path) -> LabelMap:
     """Read a label map or binary mask; InputError for an unreadable, empty or non-integer file."""
-    import SimpleITK as sitk
+    import SimpleITK as sitk  # deferred: ~0.5 s to import, only label-map inputs need it
 
     path = Path(path)
     if not path.exists():
@@ -150,7 +149,7 @@ def read_labelmap(path) -> LabelMap:
 
 def write_labelmap(lm: LabelMap, path) -> None:
     """Write (used by tests and to bundle synthetic cases); atomic."""
-    import SimpleITK as sitk
+    import SimpleITK as sitk  # deferred: ~0.5 s to import, only label-map inputs need it
 
 
     img = sitk.GetImageFromArray(lm.labels.astype(np.uint16))

@@ -379,8 +379,8 @@ def network_map(lines: dict, radius_mm: dict, p_mean_mmHg: dict, q_mean_ml_s: di
     plane). `inlets`, `outlets`: (x, y, z) points marked; `stenosed`: vessels with a lesion in some
     scenario, ringed; `merged`: name -> polyline of vessels the solver merged into a junction (no values
     of their own), drawn grey."""
-    from matplotlib.collections import LineCollection
-    from matplotlib.colors import LogNorm, Normalize
+    from matplotlib.collections import LineCollection  # deferred: matplotlib only when a figure is drawn
+    from matplotlib.colors import LogNorm, Normalize  # deferred: as above
 
     names = list(lines)
     stenosed = [n for n in stenosed if n in lines]
@@ -449,7 +449,7 @@ def network_map(lines: dict, radius_mm: dict, p_mean_mmHg: dict, q_mean_ml_s: di
         bar = fig.colorbar(lc, cax=cax)
         bar.set_label(clabel, fontsize=7.5)
         if r == 1:  # plain numbers at 1, 2, 5 per decade: 10^x labels with minor ones would run off the figure
-            from matplotlib.ticker import FormatStrFormatter, LogLocator, NullFormatter
+            from matplotlib.ticker import FormatStrFormatter, LogLocator, NullFormatter  # deferred: as above
 
             cax.yaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
             cax.yaxis.set_major_formatter(FormatStrFormatter("%g"))

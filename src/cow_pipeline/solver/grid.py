@@ -178,7 +178,8 @@ class Grid:
 
     def _build_wall_arrays(self) -> None:
         """A0, f and the taper coefficients at the nodes and at the half points j + 1/2 (stored at j),
-        the pressure-flux coefficient B(A) of each, and a check that every wall is stiff."""
+        the pressure flux's coefficient of each, a check that every wall is stiff, and at the nodes c0 and
+        the relative tapers A0'/A0, f'/f."""
         rho, off = self.rho, self.off
         node = self.wall_at(self.x_node)
         self.A0, self.f, self.t1, self.t2, self.dA0, self.df = (node.A0, node.f, node.t1, node.t2, node.dA0,
@@ -197,15 +198,18 @@ class Grid:
             self.fh[o:o + n - 1] = 0.5 * (self.f[o:o + n - 1] + self.f[o + 1:o + n])
         self.invA0h = 1.0 / A0h
         self.sqA0h = np.sqrt(A0h)
-        # B(A) = bco (s^3 - 1) for the sqrt law, bco (s - 1) for Olufsen's (physics.wall.pressure_flux)
+        # the tube law's per-point constants for the kernels (physics/wall.py): the pressure flux's
+        # coefficient at nodes and half points, c0, and A0'/A0, f'/f for the outgoing invariants' source
         law_node = np.repeat(self.seg_law, self.nn)
-        div = np.where(law_node > 0, 3.0 * rho, rho)
-        self.bco = self.f * self.A0 / div
-        self.bcoh = self.fh * A0h / div
+        self.bco = wall_law.pressure_flux_coefficients(self.f, self.A0, law_node, rho)
+        self.bcoh = wall_law.pressure_flux_coefficients(self.fh, A0h, law_node, rho)
         if not np.all(np.isfinite(self.f)) or np.any(self.f <= 0):
             bad = int(np.argmax(~(self.f > 0)))
             raise InputError(f"the wall stiffness is not positive (f = {self.f[bad]:.4g} dyn/cm^2)",
                              source=self.case.source, field=f"vessels[{self.vessel_name_of_node(bad)}].wall")
+        self.c0 = wall_law.wave_speed0(self.f, rho)
+        self.a0r = self.dA0 * self.invA0
+        self.fr = self.df / self.f
 
     def _build_junctions(self, internal_junctions: list[list[int]]) -> None:
         """The segment ends meeting at each network node, and the junction table (CSR: jptr, jend) of the

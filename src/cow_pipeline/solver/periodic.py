@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import namedtuple
 
 import numpy as np
 
@@ -133,67 +134,62 @@ class Simulation:
         return kernels.SubstepArrays(int(plan.substeps), fast, jfast, np.asarray(bfast, dtype=np.bool_), fast_segs,
                                      copy_nodes)
 
-    def _run(self, *, store_fields: bool, on_cycle=None) -> SimulationResult:
-        case, g, s = self.case, self.grid, self.case.solver
-        t0 = time.perf_counter()
-        A = self.A_init.copy()
-        Q = self.Q_init.copy()
-        An = A.copy()
-        Qn = Q.copy()
-        bstate = self.bstate_init.copy()
-        xprev = self.xprev_init.copy()
-        npb = len(g.probes)
-        probe_A = np.zeros((npb, self.n_probe))
-        probe_Q = np.zeros((npb, self.n_probe))
-        NT = g.n_nodes_total
-        field_A = np.zeros((self.n_store, NT)) if store_fields else np.zeros((1, 1))
-        field_Q = np.zeros((self.n_store, NT)) if store_fields else np.zeros((1, 1))
-        status = np.zeros(4, dtype=np.int64)
-        fstatus = np.zeros(1)
-        nb = len(g.boundaries)
-        # probe wall data for pressure from area
-        pi, pw = g.probe_i, g.probe_w
+    def _kernel_inputs(self, store_fields: bool) -> KernelInputs:
+        """The run's arrays, grouped as the kernel takes them, from the start state (copies: `run()` may
+        be called again)."""
+        g, s = self.grid, self.case.solver
+        A, Q = self.A_init.copy(), self.Q_init.copy()
+        state = kernels.StateArrays(A, Q, A.copy(), Q.copy(), self.xprev_init.copy(), self.bstate_init.copy())
+        npb, nb = len(g.probes), len(g.boundaries)
+        fields = (self.n_store, g.n_nodes_total) if store_fields else (1, 1)
+        probes = (npb, self.n_probe)
+        rec = kernels.Recording(g.probe_i, g.probe_w, self.probe_every_step, self.store_t, np.zeros(probes),
+                                np.zeros(probes), np.zeros(fields), np.zeros(fields), store_fields, np.zeros(nb),
+                                np.zeros(nb))
+        ctl = kernels.Controls(self.nsteps, self.dt, s.newton_tol_rel, s.newton_max_iter, s.cfl_check_every,
+                               np.zeros(4, dtype=np.int64), np.zeros(1))
+        grid = kernels.GridArrays(g.rho, g.off, g.nn, g.dx, g.seg_law, g.seg_p0, g.krc, g.krs, g.invA0, g.f, g.c0,
+                                  g.a0r, g.fr, g.bco, g.sqA0, g.t1, g.t2, g.invA0h, g.bcoh, g.sqA0h, g.t1h, g.t2h)
+        junctions = kernels.JunctionArrays(s.junction_pressure == "total", g.jptr, g.jend, g.loss_a, g.loss_b, g.loss_c)
+        boundaries = kernels.BoundaryArrays(g.bend, g.bcode, g.bpar, self.bwave)
+        return KernelInputs(grid, junctions, boundaries, state, rec, ctl, self.substep_arrays)
+
+    def _probe_pressure(self, probe_A: np.ndarray) -> np.ndarray:
+        """Pressure [dyn/cm^2] at the probes from their areas (n_probes, n_samples), the wall data
+        interpolated between each probe's two nodes as the area is."""
+        g = self.grid
+        pi, pw, NT = g.probe_i, g.probe_w, g.n_nodes_total
         seg_of_node = np.repeat(np.arange(len(g.segments)), g.nn)
         law_p = g.seg_law[seg_of_node[pi]]
         p0_p = g.seg_p0[seg_of_node[pi]]
         A0_p = (1 - pw) * g.A0[pi] + pw * g.A0[pi + 1 if NT > 1 else pi]
         f_p = (1 - pw) * g.f[pi] + pw * g.f[np.minimum(pi + 1, NT - 1)]
+        return wall_law.pressure_array(probe_A, A0_p[:, None], f_p[:, None], law_p[:, None], p0_p[:, None])
 
-        def probe_pressure(Ap):
-            return wall_law.pressure_array(Ap, A0_p[:, None], f_p[:, None], law_p[:, None], p0_p[:, None])
-
-        vessels = case.network.vessels
+    def _cycles(self, run: KernelInputs, on_cycle) -> tuple[bool, int, list, np.ndarray]:
+        """Cycles of the kernel until two consecutive ones agree at the probes (the largest pressure change
+        at any probe, the largest relative change of each vessel's midpoint's mean flow) after
+        solver.min_cycles, at most solver.max_cycles; the slow modes corrected after the first. Returns
+        (converged, cycles, history, the last cycle's probe pressures)."""
+        g, s = self.grid, self.case.solver
+        vessels = self.case.network.vessels
         mids = [min((k for k, p in enumerate(g.probes) if p.vessel == v.name),
                     key=lambda k: abs(g.probes[k].x_cm - 0.5 * v.length_cm)) for v in vessels]
         q_in_mean = sum(abs(b.mean_flow()) for b in g.boundaries if b.role == "flow") or 1.0
-        bqsum = np.zeros(nb)
-        bpsum = np.zeros(nb)
-        # the step's arrays, grouped as the kernel takes them
-        grid_arrays = kernels.GridArrays(g.rho, g.off, g.nn, g.dx, g.seg_law, g.seg_p0, g.krc, g.krs, g.invA0, g.f,
-                                         g.dA0, g.df, g.bco, g.sqA0, g.t1, g.t2, g.invA0h, g.bcoh, g.sqA0h, g.t1h, g.t2h)
-        junctions = kernels.JunctionArrays(s.junction_pressure == "total", g.jptr, g.jend, g.loss_a, g.loss_b, g.loss_c)
-        boundaries = kernels.BoundaryArrays(g.bend, g.bcode, g.bpar, self.bwave)
-        state = kernels.StateArrays(A, Q, An, Qn, xprev, bstate)
-        rec = kernels.Recording(pi, pw, self.probe_every_step, self.store_t, probe_A, probe_Q, field_A, field_Q,
-                                store_fields, bqsum, bpsum)
-        ctl = kernels.Controls(self.nsteps, self.dt, s.newton_tol_rel, s.newton_max_iter, s.cfl_check_every, status,
-                               fstatus)
+        rec, ctl, state = run.rec, run.ctl, run.state
         prev_p = prev_qm = None
         history = []
-        converged = False
-        cycles = 0
-
         for cycle in range(1, s.max_cycles + 1):
-            bqsum[:] = 0.0
-            bpsum[:] = 0.0
-            kernels.run_steps(grid_arrays, junctions, boundaries, state, rec, ctl, self.substep_arrays)
-            cycles = cycle
-            if status[0] == kernels.CFL_VIOLATION:
-                raise _CflViolation(self._numerical_error(status, fstatus, cycle), float(fstatus[0]), int(status[1]))
-            if status[0] != kernels.OK:
-                raise self._numerical_error(status, fstatus, cycle)
-            p = probe_pressure(probe_A)
-            qm = probe_Q[mids].mean(axis=1)
+            rec.bqsum[:] = 0.0
+            rec.bpsum[:] = 0.0
+            kernels.run_steps(*run)
+            if ctl.status[0] == kernels.CFL_VIOLATION:
+                raise _CflViolation(self._numerical_error(ctl.status, ctl.fstatus, cycle), float(ctl.fstatus[0]),
+                                    int(ctl.status[1]))
+            if ctl.status[0] != kernels.OK:
+                raise self._numerical_error(ctl.status, ctl.fstatus, cycle)
+            p = self._probe_pressure(rec.probe_A)
+            qm = rec.probe_Q[mids].mean(axis=1)
             if prev_p is not None:
                 dp = float(np.max(np.abs(p - prev_p))) / MMHG_DYN_CM2
                 scale = np.maximum(np.abs(qm), 0.01 * q_in_mean)
@@ -202,13 +198,21 @@ class Simulation:
                 if on_cycle is not None:
                     on_cycle(cycle, dp, dq)
                 if cycle >= s.min_cycles and dp <= s.tol_p_mmHg and dq <= s.tol_q_rel:
-                    converged = True
-                    break
+                    return True, cycle, history, p
             prev_p, prev_qm = p.copy(), qm.copy()
             if cycle == 1 and self.slow_modes is not None:
-                correct_after_cycle(g, self.slow_modes, (self.A_init, self.Q_init, self.bstate_init), A, Q, bstate,
-                                    xprev)
+                correct_after_cycle(g, self.slow_modes, (self.A_init, self.Q_init, self.bstate_init), state.A, state.Q,
+                                    state.bstate, state.xprev)
+        return False, s.max_cycles, history, p
+
+    def _run(self, *, store_fields: bool, on_cycle=None) -> SimulationResult:
+        case, g = self.case, self.grid
+        t0 = time.perf_counter()
+        run = self._kernel_inputs(store_fields)
+        converged, cycles, history, p = self._cycles(run, on_cycle)
         wall = time.perf_counter() - t0
+        rec, vessels = run.rec, case.network.vessels
+        bqsum, bpsum = rec.bqsum, rec.bpsum
         inflow = -sum(bqsum[k] for k, b in enumerate(g.boundaries) if bqsum[k] < 0)
         outflow = sum(bqsum[k] for k, b in enumerate(g.boundaries) if bqsum[k] > 0)
         mass_err = abs(inflow - outflow) / max(abs(inflow), 1e-300)
@@ -219,9 +223,9 @@ class Simulation:
             t_s=np.arange(self.nsteps) * self.dt if self.probe_every_step else self.store_t.copy(),
             field_t_s=self.store_t.copy(),
             probe_vessel=tuple(pr.vessel for pr in g.probes), probe_x_cm=np.array([pr.x_cm for pr in g.probes]),
-            probe_p=p, probe_q=probe_Q.copy(), probe_a=probe_A.copy(),
-            field_A=field_A if store_fields else None, field_Q=field_Q if store_fields else None,
-            field_p=self._field_pressure(field_A) if store_fields else None,
+            probe_p=p, probe_q=rec.probe_Q.copy(), probe_a=rec.probe_A.copy(),
+            field_A=rec.field_A if store_fields else None, field_Q=rec.field_Q if store_fields else None,
+            field_p=self._field_pressure(rec.field_A) if store_fields else None,
             node_vessel=node_vessel, node_x_cm=g.x_node.copy(),
             converged=converged, cycles=cycles, dt_s=self.dt, dx_cm=dx_by_vessel,
             n_cells=int(np.sum(g.nn - 1)), wall_time_s=wall, mass_balance_error=float(mass_err),
@@ -268,6 +272,10 @@ class Simulation:
         return NumericalError(f"boundary condition '{b.kind}' at node '{b.node}' of vessel '{vname}' did not "
                               f"converge at t = {t:.5f} s (residual {val:.3g}); the flow there may have become "
                               "supercritical or the area negative")
+
+
+# The kernel's inputs for one run (solver/kernels.py run_steps, in its argument order)
+KernelInputs = namedtuple("KernelInputs", "grid junctions boundaries state rec ctl substeps")
 
 
 class _CflViolation(Exception):

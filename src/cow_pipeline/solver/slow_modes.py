@@ -200,21 +200,22 @@ def _modes_near_zero(M, triplets, T):
         np.add.at(J, (r, c), v / M[r])
         return _dense_modes(J, T)
     # Every kept mode has |s| below `bound`; shift-invert Arnoldi about s = 0 returns the modes nearest it.
-    # scipy is imported here, not at the top: most networks take the dense path, and a simulation process
-    # of a cohort job then does not pay scipy's import (0.2 s).
-    from scipy.sparse import csc_matrix
-    from scipy.sparse.linalg import eigs
+    from scipy.sparse import csc_matrix  # deferred: most networks take the dense path (scipy's import: 0.2 s)
+    from scipy.sparse.linalg import eigs  # deferred: as above
 
     bound = np.hypot(np.log(MIN_LAMBDA), 2 * np.pi * MAX_TURNS) / T
     J = csc_matrix((v / M[r], (r, c)), shape=(n, n))
     k = 12
+    # a fixed start vector: ARPACK's default one is random, and ADAN56's pressures then differed by 1e-14
+    # between two runs of the same case
+    v0 = np.ones(n)
     while True:
-        s, V = eigs(J, k=k, sigma=0.0)
+        s, V = eigs(J, k=k, sigma=0.0, v0=v0)
         if np.abs(s).max() > bound or k >= n // 2:
             break
         k *= 2
     found_all = np.abs(s).max() > bound  # else the search stopped at n / 2 modes, all slower than the bound
-    s_left, W = eigs(J.T.tocsc(), k=k, sigma=0.0)
+    s_left, W = eigs(J.T.tocsc(), k=k, sigma=0.0, v0=v0)
     keep = _kept(s, T)
     s, V = s[keep], V[:, keep]
     match = np.array([np.argmin(np.abs(s_left - x)) for x in s], dtype=int)
