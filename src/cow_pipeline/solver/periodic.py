@@ -10,7 +10,7 @@ import numpy as np
 
 from ..errors import InputError, NumericalError
 from ..physics import wall as wall_law
-from ..result import SimulationResult
+from ..result import SimulationResult, nearest_probe
 from ..units import MMHG_DYN_CM2
 from . import budget, kernels
 from .grid import Grid
@@ -173,8 +173,8 @@ class Simulation:
         (converged, cycles, history, the last cycle's probe pressures)."""
         g, s = self.grid, self.case.solver
         vessels = self.case.network.vessels
-        mids = [min((k for k, p in enumerate(g.probes) if p.vessel == v.name),
-                    key=lambda k: abs(g.probes[k].x_cm - 0.5 * v.length_cm)) for v in vessels]
+        probe_vessel, probe_x_cm = [p.vessel for p in g.probes], [p.x_cm for p in g.probes]
+        mids = [nearest_probe(probe_vessel, probe_x_cm, v.name, 0.5 * v.length_cm) for v in vessels]
         q_in_mean = sum(abs(b.mean_flow()) for b in g.boundaries if b.role == "flow") or 1.0
         rec, ctl, state = run.rec, run.ctl, run.state
         prev_p = prev_qm = None
