@@ -46,20 +46,12 @@ def at_resolution(case, dz_cm):
 
 # tests/accuracy/test_substeps.py's network: two strongly tapered vessels (0.3 and 0.5 mm cells) that take
 # 4 substeps per step of the long 1 mm-cell vessels around them (solver/substeps.py)
-SUBSTEP_TABLE = """name,label,from,to,length_mm,r_proximal_mm,r_distal_mm
-ICA,,in,j1,300,2.0,1.9
-A,,j1,o1,300,1.2,1.1
-TAP,,j1,j2,8.6,1.08,0.37
-B,,j2,o2,300,0.36,0.34
-C,,j2,o3,300,0.3,0.3
-TT,,j1,o4,14.7,0.78,0.28
-D,,in2,j1,300,1.3,1.2
-"""
+SUBSTEP_TABLE = ROOT / "tests/data/networks/substeps.csv"
 
 
 def substep_case():
     folder = Path(tempfile.mkdtemp(prefix="solver_speed_"))
-    (folder / "vessels.csv").write_text(SUBSTEP_TABLE)
+    shutil.copy(SUBSTEP_TABLE, folder / "vessels.csv")
     (folder / "patient.yaml").write_text(
         "patient: substeps\nvessel_table: vessels.csv\n"
         "inlets: [{node: in, fourier: {period_s: 1.0, a: [4.0, 1.5, 0.6], b: [1.2, 0.3]}},\n"

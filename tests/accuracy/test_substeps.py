@@ -11,6 +11,9 @@ cells): substeps pay only then (solver/substeps.py)."""
 
 from __future__ import annotations
 
+import shutil
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -18,19 +21,12 @@ from cow_pipeline.cases import build_cases
 from cow_pipeline.solver import simulate
 from cow_pipeline.solver.periodic import prepare
 
-TABLE = """name,label,from,to,length_mm,r_proximal_mm,r_distal_mm
-ICA,,in,j1,300,2.0,1.9
-A,,j1,o1,300,1.2,1.1
-TAP,,j1,j2,8.6,1.08,0.37
-B,,j2,o2,300,0.36,0.34
-C,,j2,o3,300,0.3,0.3
-TT,,j1,o4,14.7,0.78,0.28
-D,,in2,j1,300,1.3,1.2
-"""
+# two strongly tapered vessels (0.3 and 0.5 mm cells) among 1 mm-cell vessels (also benchmarks/solver_speed.py)
+TABLE = Path(__file__).resolve().parents[1] / "data" / "networks" / "substeps.csv"
 
 
 def _case(tmp_path, *, dz=0.1, subcycle=True, cfl=0.9):
-    (tmp_path / "vessels.csv").write_text(TABLE)
+    shutil.copy(TABLE, tmp_path / "vessels.csv")
     (tmp_path / "patient.yaml").write_text(
         "patient: substeps\nvessel_table: vessels.csv\n"
         "inlets: [{node: in, fourier: {period_s: 1.0, a: [4.0, 1.5, 0.6], b: [1.2, 0.3]}},\n"
