@@ -24,8 +24,8 @@ from ..anatomy import TOPCOW_COMMUNICATING, TOPCOW_INLETS, TOPCOW_LABELS, topcow
 from ..errors import InputError
 from ..io.labelmap import LabelMap
 from ..io.surface import points_array, triangles_array
-from . import labels as lab
-from . import radius_qc
+from .labels import split_by_labels, topcow_names
+from .radius_qc import check as check_radii
 from .centerlines import Path, VmtkCenterlines, check_paths, resample
 from .endpoints import Endpoint, find_endpoints, voxelize
 from .graph import CenterlineGraph, build_graph
@@ -282,7 +282,7 @@ def _tidy_and_label(graph: CenterlineGraph, lm: LabelMap | None, ds: float) -> d
 
     graph.merge_close_junctions(protect=protect)
     graph.remove_pass_through()
-    labels_by_edge = lab.split_by_labels(graph, lm, ds)
+    labels_by_edge = split_by_labels(graph, lm, ds)
     # a split whose two sides ended with one label (a protected comm run that its own re-labelling
     # gave back to the neighbour) is no label change: join it again
     graph.remove_pass_through(keep=frozenset(_label_boundaries(graph, labels_by_edge, lm)))
@@ -344,7 +344,7 @@ def name_vessels(vessels: list[MeasuredVessel], *, topcow: bool, names_map=None,
     by distance from the inlet (s1V1, s2V1, ... when there are several systems); then the
     patient.yaml renaming `geometry_options.names`. Sorts the list: system, distance, name."""
     if topcow:
-        lab.topcow_names(vessels)
+        topcow_names(vessels)
     else:
         systems = {v.system for v in vessels}
         for s_ in sorted(systems):
@@ -404,7 +404,7 @@ def from_labelmap(lm: LabelMap, *, cfg=None, ds: float | None = None) -> Measure
     name_vessels(res.vessels, topcow=lm.topcow, names_map=cfg.get("names"), source=cfg.get("yaml") or lm.source)
     res.surface = _append([s.surface for s in systems])
     _check_topcow(lm, res)
-    radius_qc.check(res.vessels, replace_with_median=cfg.get("implausible_radius") == "median", source=lm.source,
+    check_radii(res.vessels, replace_with_median=cfg.get("implausible_radius") == "median", source=lm.source,
                     warn=res.warn)
     res.timings["total"] = time.perf_counter() - t0
     return res
@@ -505,7 +505,7 @@ def _continuation_inlets(endpoints, boundary_ends, cfg_inlets, source):
 def _finish(res: MeasuredNetwork, cfg: dict, source: str) -> None:
     """Names and radius QC of a single-system network (surface or centerline input)."""
     name_vessels(res.vessels, topcow=False, names_map=cfg.get("names"), source=cfg.get("yaml") or source)
-    radius_qc.check(res.vessels, replace_with_median=cfg.get("implausible_radius") == "median", source=source,
+    check_radii(res.vessels, replace_with_median=cfg.get("implausible_radius") == "median", source=source,
                     warn=res.warn)
 
 

@@ -45,7 +45,7 @@ import numpy as np
 from ..anatomy import TERRITORIES
 from ..errors import InputError
 from ..io.swc import SwcTree
-from . import radius_qc
+from .radius_qc import check as check_radii
 from .measure import FIT_FRACTION, arc_length
 from .records import INLET, JUNCTION, OUTLET, MeasuredNetwork, MeasuredVessel, NetworkNode
 
@@ -457,7 +457,7 @@ def from_swc(tree: SwcTree, *, cfg=None) -> MeasuredNetwork:
     res.nodes = [NetworkNode(id=nid[n], kind=INLET if n in inlet_set else (OUTLET if deg[n] == 1 else JUNCTION),
                              xyz_mm=tuple(float(v) for v in tree.xyz[n])) for n in order]
     res.vessels = vessels
-    radius_qc.check(res.vessels, replace_with_median=cfg.get("implausible_radius") == "median", source=source,
+    check_radii(res.vessels, replace_with_median=cfg.get("implausible_radius") == "median", source=source,
                     warn=res.warn, resolution_mm=q)
     _tree_info(res, tree, frame, q, [(e, nid[e], why.get(e, ""), trunk_label.get(e, ""), end_chain[e])
                                      for e in inlets])

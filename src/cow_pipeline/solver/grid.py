@@ -20,7 +20,7 @@ from ..physics.friction import friction_coefficients
 from ..physics.stenosis import young_tsai
 from ..physics import wall as wall_law
 from ..physics.wall import LAW_SIGN, taper_coefficients
-from . import budget
+from .budget import check_grid
 
 MIN_NODES = 5
 # the fewest cells a vessel may have: each end extrapolates its outgoing characteristic from the two
@@ -130,7 +130,7 @@ class Grid:
         self.case = case
         self.rho = case.blood.density_g_cm3
         self.segments, self.seg_of_vessel, self.end_losses, internal_junctions = split_into_segments(case)
-        budget.check_grid(case, self.segments)  # before any array of the grid's size exists
+        check_grid(case, self.segments)  # before any array of the grid's size exists
         self._build_node_arrays()
         self._build_wall_arrays()
         self._build_junctions(internal_junctions)

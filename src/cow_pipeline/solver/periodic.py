@@ -12,7 +12,9 @@ from ..errors import InputError, NumericalError
 from ..physics import wall as wall_law
 from ..result import SimulationResult, nearest_probe
 from ..units import MMHG_DYN_CM2
-from . import budget, kernels
+from .budget import check_run, step_setter
+from .kernels import (BAD_AREA, CFL_VIOLATION, JUNCTION_NEWTON, OK, BoundaryArrays, Controls, GridArrays,
+                      JunctionArrays, Recording, StateArrays, SubstepArrays, run_steps)
 from .grid import Grid
 from .slow_modes import correct_after_cycle, slow_modes
 from .start import initial_state, mean_state, pressure_range
@@ -42,7 +44,7 @@ class Simulation:
         dt_bound = float(self.segment_bounds.min())
         self.dt_bound = dt_bound
         # the node that sets the step, named when the step is unstable or too small for the limits
-        self.step_setter = budget.step_setter(g, [("the start state", A, Q),
+        self.step_setter = step_setter(g, [("the start state", A, Q),
                                                   ("the low pressures expected in a cycle", *cycle_states[0]),
                                                   ("the high pressures expected in a cycle", *cycle_states[1])])
         if not (math.isfinite(dt_bound) and dt_bound > 0):
@@ -77,7 +79,7 @@ class Simulation:
         # probes at every step for wave intensity (solver.probe_sampling = step), else with the fields
         n_probe = nsteps if s.probe_sampling == "step" else n_store
         # steps and memory against solver.max_steps_per_cycle / max_memory_gib, before any of it is allocated
-        budget.check_run(self.case, g, period_s=T, dt_s=T / nsteps, nsteps=nsteps, n_probe_samples=n_probe,
+        check_run(self.case, g, period_s=T, dt_s=T / nsteps, nsteps=nsteps, n_probe_samples=n_probe,
                          n_store=n_store, setter=self.step_setter)
         self.nsteps, self.n_store, self.n_probe = nsteps, n_store, n_probe
         self.store_t = np.arange(self.n_store) * (T / self.n_store)
@@ -131,7 +133,7 @@ class Simulation:
                               else g.off[e // 2] + g.nn[e // 2] - 1 - np.array([0, 1, 2]))
                 nodes.append(np.array([ib, i1, i2]))
         copy_nodes = np.unique(np.concatenate(nodes)).astype(np.int64) if nodes else np.zeros(0, dtype=np.int64)
-        return kernels.SubstepArrays(int(plan.substeps), fast, jfast, np.asarray(bfast, dtype=np.bool_), fast_segs,
+        return SubstepArrays(int(plan.substeps), fast, jfast, np.asarray(bfast, dtype=np.bool_), fast_segs,
                                      copy_nodes)
 
     def _kernel_inputs(self, store_fields: bool) -> KernelInputs:
@@ -139,19 +141,19 @@ class Simulation:
         be called again)."""
         g, s = self.grid, self.case.solver
         A, Q = self.A_init.copy(), self.Q_init.copy()
-        state = kernels.StateArrays(A, Q, A.copy(), Q.copy(), self.xprev_init.copy(), self.bstate_init.copy())
+        state = StateArrays(A, Q, A.copy(), Q.copy(), self.xprev_init.copy(), self.bstate_init.copy())
         npb, nb = len(g.probes), len(g.boundaries)
         fields = (self.n_store, g.n_nodes_total) if store_fields else (1, 1)
         probes = (npb, self.n_probe)
-        rec = kernels.Recording(g.probe_i, g.probe_w, self.probe_every_step, self.store_t, np.zeros(probes),
+        rec = Recording(g.probe_i, g.probe_w, self.probe_every_step, self.store_t, np.zeros(probes),
                                 np.zeros(probes), np.zeros(fields), np.zeros(fields), store_fields, np.zeros(nb),
                                 np.zeros(nb))
-        ctl = kernels.Controls(self.nsteps, self.dt, s.newton_tol_rel, s.newton_max_iter, s.cfl_check_every,
+        ctl = Controls(self.nsteps, self.dt, s.newton_tol_rel, s.newton_max_iter, s.cfl_check_every,
                                np.zeros(4, dtype=np.int64), np.zeros(1))
-        grid = kernels.GridArrays(g.rho, g.off, g.nn, g.dx, g.seg_law, g.seg_p0, g.krc, g.krs, g.invA0, g.f, g.c0,
+        grid = GridArrays(g.rho, g.off, g.nn, g.dx, g.seg_law, g.seg_p0, g.krc, g.krs, g.invA0, g.f, g.c0,
                                   g.a0r, g.fr, g.bco, g.sqA0, g.t1, g.t2, g.invA0h, g.bcoh, g.sqA0h, g.t1h, g.t2h)
-        junctions = kernels.JunctionArrays(s.junction_pressure == "total", g.jptr, g.jend, g.loss_a, g.loss_b, g.loss_c)
-        boundaries = kernels.BoundaryArrays(g.bend, g.bcode, g.bpar, self.bwave)
+        junctions = JunctionArrays(s.junction_pressure == "total", g.jptr, g.jend, g.loss_a, g.loss_b, g.loss_c)
+        boundaries = BoundaryArrays(g.bend, g.bcode, g.bpar, self.bwave)
         return KernelInputs(grid, junctions, boundaries, state, rec, ctl, self.substep_arrays)
 
     def _probe_pressure(self, probe_A: np.ndarray) -> np.ndarray:
@@ -182,11 +184,11 @@ class Simulation:
         for cycle in range(1, s.max_cycles + 1):
             rec.bqsum[:] = 0.0
             rec.bpsum[:] = 0.0
-            kernels.run_steps(*run)
-            if ctl.status[0] == kernels.CFL_VIOLATION:
+            run_steps(*run)
+            if ctl.status[0] == CFL_VIOLATION:
                 raise _CflViolation(self._numerical_error(ctl.status, ctl.fstatus, cycle), float(ctl.fstatus[0]),
                                     int(ctl.status[1]))
-            if ctl.status[0] != kernels.OK:
+            if ctl.status[0] != OK:
                 raise self._numerical_error(ctl.status, ctl.fstatus, cycle)
             p = self._probe_pressure(rec.probe_A)
             qm = rec.probe_Q[mids].mean(axis=1)
@@ -254,15 +256,15 @@ class Simulation:
         code, where, step = int(status[0]), int(status[1]), int(status[2])
         t = (cycle - 1) * self.period_s + (step + 1) * self.dt
         val = float(fstatus[0])
-        if code == kernels.BAD_AREA:
+        if code == BAD_AREA:
             name = g.segment_name(where) if where >= 0 else g.vessel_name_of_node(int(status[3]))
             return NumericalError(f"the solution blew up in vessel '{name}' at t = {t:.5f} s: area or flow "
                                   f"became {val:.4g} (negative area or NaN); try a smaller time step (solver.cfl) "
                                   "or check the boundary conditions")
-        if code == kernels.CFL_VIOLATION:
+        if code == CFL_VIOLATION:
             return NumericalError(f"CFL bound violated in vessel '{g.segment_name(where)}' at t = {t:.5f} s: "
                                   f"Courant number {val:.3f} > 1; lower solver.dt_s or solver.cfl")
-        if code == kernels.JUNCTION_NEWTON:
+        if code == JUNCTION_NEWTON:
             ends = g.jend[g.jptr[where]:g.jptr[where + 1]]
             names = ", ".join(f"'{g.segment_name(int(e) // 2)}'" for e in ends)
             return NumericalError(f"junction Newton did not converge at node '{g.junction_names[where]}' "
