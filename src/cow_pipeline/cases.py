@@ -318,7 +318,7 @@ def build_cases(patient_yaml, *, network_spec: NetworkSpec | None = None) -> lis
                 "patient_description": p["description"], "references": list(p["references"]), "order": i}
         if merged:
             meta["short_vessels"] = [m.to_dict() for m in merged]
-        case = Case(name=f"{p['patient']}/{sc['name']}", network=Network(vessels=vessels),
+        case = Case(name=f"{p['patient']}/{sc['name']}", network=Network(vessels=vessels, node_xyz_mm=network.node_xyz_mm),
                     boundaries=scenario_bcs, blood=blood, solver=solver, metadata=meta, source=src,
                     scenario=sc["name"])
         cases.append(case.validate())

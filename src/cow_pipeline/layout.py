@@ -43,6 +43,14 @@ class ResultsLayout:
     def __post_init__(self):
         object.__setattr__(self, "root", Path(self.root))
 
+    @classmethod
+    def of_scenario_dir(cls, scenario_dir) -> ResultsLayout | None:
+        """The layout whose `scenario_dir(name)` is `scenario_dir` (results/<patient>/sim/<name>/), or None
+        for a result folder outside a results layout (a `cow-pipeline simulate --out` anywhere)."""
+        scenario_dir = Path(scenario_dir)
+        layout = cls(scenario_dir.parent.parent)
+        return layout if layout.scenario_dir(scenario_dir.name) == scenario_dir else None
+
     @property
     def patient(self) -> str:
         return self.root.name

@@ -135,7 +135,8 @@ def fit_short_vessels(network: Network, settings, *, rho: float, keep=frozenset(
     vessels = tuple(type(w)(**{**w.__dict__, "from_node": root(w.from_node), "to_node": root(w.to_node),
                                "n_nodes": cells[w.name] + 1 if w.name in cells else w.n_nodes})
                     for w in network.vessels if w.name not in dropped)
-    return Network(vessels=vessels), changed
+    kept = {n for w in vessels for n in (w.from_node, w.to_node)}  # a merged vessel's far node is gone
+    return Network(vessels=vessels, node_xyz_mm={n: x for n, x in network.node_xyz_mm.items() if n in kept}), changed
 
 
 def describe(merged: list[ShortVessel]) -> str:

@@ -62,6 +62,13 @@ def test_job_names_of_logs_benchmarks_and_status():
         Path("results/benchmarks/cohort.tsv"))
 
 
+def test_a_result_folder_finds_its_patients_layout_only_inside_one():
+    layout = ResultsLayout.of("results", "p1")
+    assert ResultsLayout.of_scenario_dir(layout.scenario_dir("ctrl")) == layout
+    assert ResultsLayout.of_scenario_dir(Path("elsewhere/ctrl")) is None  # `simulate --out elsewhere/ctrl`
+    assert ResultsLayout.of_scenario_dir(layout.cases_dir / "ctrl") is None
+
+
 def test_a_stage_invalidates_the_later_stages_only():
     outputs = {"check": {"provenance.json"}, "geometry": {"geometry"}, "cases": {"cases"}, "simulate": {"sim"},
                "analyse": {"analysis"}, "report": {"report.html", "figures"}}

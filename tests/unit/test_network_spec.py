@@ -8,6 +8,7 @@ import math
 
 import pytest
 
+from cow_pipeline.cases import build_cases
 from cow_pipeline.errors import InputError
 from cow_pipeline.io.network_json import network_dict, read_network_spec, write_network
 from cow_pipeline.network import Friction, Wall
@@ -67,3 +68,17 @@ def test_kind_is_the_callers_not_the_suffix(tmp_path):
     bad.write_text(json.dumps({"nodes": []}))
     with pytest.raises(InputError, match="needs 'nodes' and 'vessels'"):
         read_network_spec(bad)
+
+
+def test_a_patients_cases_keep_the_node_coordinates(tmp_path):
+    """build_cases carries network.json's coordinates into every scenario's Network (network.vtp draws them)."""
+    spec = read_network_spec(_json(tmp_path))
+    (tmp_path / "patient.yaml").write_text(
+        "patient: y\nnetwork_json: j/network.json\n"
+        "inlets: [{node: a, fourier: {period_s: 1.0, a: [4.0, 1.0], b: [0.5]}}]\n"
+        "outlets_auto: {kind: windkessel3, mean_pressure_mmHg: 85}\n"
+        "scenarios: [{name: control}, {name: narrow, stenoses: [{vessel: d1, area_reduction: 0.5}]}]\n")
+    cases = build_cases(tmp_path / "patient.yaml", network_spec=spec)
+    assert [c.scenario for c in cases] == ["control", "narrow"]
+    for c in cases:
+        assert dict(c.network.node_xyz_mm) == XYZ

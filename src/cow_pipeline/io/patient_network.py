@@ -15,13 +15,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..layout import ResultsLayout
 from .network_json import read_network
 
 
 def network_file(patient_results: Path, network_json: Path | None = None) -> Path | None:
     """The network.json that describes these results, or None: the geometry stage's, else `network_json`
     (the file the patient's `network_json:` names, resolved by the caller from its patient folder plan)."""
-    geo = Path(patient_results) / "geometry" / "network.json"
+    geo = ResultsLayout(patient_results).geometry_network
     if geo.is_file():
         return geo
     if network_json is not None and Path(network_json).is_file():
@@ -36,6 +37,6 @@ def read_patient_network(patient_results: Path, network_json: Path | None = None
 
 
 def results_folder_of(sim_dir: Path) -> Path | None:
-    """results/<patient>/ for a result folder results/<patient>/sim/<scenario>/, else None."""
-    sim_dir = Path(sim_dir)
-    return sim_dir.parent.parent if sim_dir.parent.name == "sim" else None
+    """results/<patient>/ for a result folder results/<patient>/sim/<scenario>/ (layout.py), else None."""
+    layout = ResultsLayout.of_scenario_dir(sim_dir)
+    return layout.root if layout is not None else None

@@ -55,7 +55,11 @@ Substep = namedtuple("Substep", "fast_pass theta dt_fast weight seg_fast jfast b
 # (one entry per end of the largest junction: invariant, area, Jacobian diagonal, residual, mass row,
 # flow, the time its stenosis loss's dq/dt is taken over)
 NodeLayout = namedtuple("NodeLayout", "seg_dt lam sqrt_law krc krs interior half_valid interior_f half_valid_f")
-JunctionScratch = namedtuple("JunctionScratch", "W A D R M q dt")
+# The junction Newton's scratch is one 2-D array, a row per quantity (rows JS_W ... JS_DT below), not a
+# namedtuple of seven arrays: each attribute of a namedtuple read inside the Newton loop cost a reference
+# count increment and decrement per end and iteration, which made the junction pass 1.6 times slower
+# (ADAN56, benchmarks/solver_speed.py; docs/structure.md).
+JS_W, JS_A, JS_D, JS_R, JS_M, JS_Q, JS_DT = range(7)
 # Each call is given only the arrays it reads: on the thesis model (149 nodes, 3.5 us a step) the junction
 # and boundary passes took 10-20 % longer when each was given the whole grid.
 # The interiors' pass: per node lam = dt/dx, the law, the friction, the wall data at nodes and half points
@@ -235,8 +239,8 @@ def _end_state(Ak, W, i, s, sg, ends):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _junction_invariants(A, Q, ends, jend, k0, ne, dt, sub, jbuf):
-    """Each end's outgoing invariant (jbuf.W), the time over which its stenosis loss takes dq/dt (jbuf.dt)
-    and the Newton's first iterate (jbuf.A, the current area). A substepped end's invariant is traced over
+    """Each end's outgoing invariant (row JS_W of jbuf), the time over which its stenosis loss takes dq/dt (JS_DT)
+    and the Newton's first iterate (JS_A, the current area). A substepped end's invariant is traced over
     its substep; a one-step end's over the step, and inside the step (theta < 1) interpolated in time
     between its value at t^n and that one."""
     for k in range(ne):
@@ -244,23 +248,23 @@ def _junction_invariants(A, Q, ends, jend, k0, ne, dt, sub, jbuf):
         ib, i1, i2, sg = _end_node(ends.off, ends.nn, e)
         sgm = e // 2
         if sub.seg_fast[sgm]:
-            jbuf.W[k] = _outgoing_invariant(A, Q, ib, i1, sg, sgm, sub.dt_fast, ends)
-            jbuf.dt[k] = sub.dt_fast
+            jbuf[JS_W, k] = _outgoing_invariant(A, Q, ib, i1, sg, sgm, sub.dt_fast, ends)
+            jbuf[JS_DT, k] = sub.dt_fast
         else:
-            jbuf.W[k] = _outgoing_invariant(A, Q, ib, i1, sg, sgm, dt, ends)
-            jbuf.dt[k] = dt
+            jbuf[JS_W, k] = _outgoing_invariant(A, Q, ib, i1, sg, sgm, dt, ends)
+            jbuf[JS_DT, k] = dt
             if sub.theta < 1.0:
                 W0, _, _ = _invariant_and_source(A[ib], Q[ib], ib, sgm, sg, ends)
-                jbuf.W[k] = W0 + sub.theta * (jbuf.W[k] - W0)
-                jbuf.dt[k] = sub.theta * dt
-        jbuf.A[k] = A[ib]
+                jbuf[JS_W, k] = W0 + sub.theta * (jbuf[JS_W, k] - W0)
+                jbuf[JS_DT, k] = sub.theta * dt
+        jbuf[JS_A, k] = A[ib]
 
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _junction_residuals(ends, junctions, k0, ne, xprev, jbuf):
-    """The residuals at the iterate jbuf.A: mass r0 = sum_k sg_k q_k and r_k = P_0 - P_k (jbuf.R, k >= 1),
-    with the Jacobian's arrow (jbuf.M: d r0 / dA_k; g0 = dP_0/dA_0; jbuf.D: -dP_k/dA_k) and the flows
-    (jbuf.q). Returns (r0, its scale, the pressures' scale, g0, max |r_k|)."""
+    """The residuals at the iterate jbuf[JS_A]: mass r0 = sum_k sg_k q_k and r_k = P_0 - P_k (JS_R, k >= 1),
+    with the Jacobian's arrow (JS_M: d r0 / dA_k; g0 = dP_0/dA_0; JS_D: -dP_k/dA_k) and the flows
+    (JS_Q). Returns (r0, its scale, the pressures' scale, g0, max |r_k|)."""
     r0 = 0.0
     qscale = 0.0
     pscale = 0.0
@@ -270,47 +274,47 @@ def _junction_residuals(ends, junctions, k0, ne, xprev, jbuf):
     for k in range(ne):
         e = junctions.jend[k0 + k]
         ib, i1, i2, sg = _end_node(ends.off, ends.nn, e)
-        Ak = jbuf.A[k]
-        u, q, dqdA, p, dpdA, c = _end_state(Ak, jbuf.W[k], ib, e // 2, sg, ends)
+        Ak = jbuf[JS_A, k]
+        u, q, dqdA, p, dpdA, c = _end_state(Ak, jbuf[JS_W, k], ib, e // 2, sg, ends)
         x = sg * q  # flow into the node through this end
-        jbuf.q[k] = q
+        jbuf[JS_Q, k] = q
         r0 += x
         qscale += Ak * (abs(u) + c)  # the flux scale: q = A (W - Phi) cancels to ~eps A c
         pscale = max(pscale, ends.f[ib])
-        dp_loss, dloss = _stenosis_loss(e, x, junctions, xprev, jbuf.dt[k])
+        dp_loss, dloss = _stenosis_loss(e, x, junctions, xprev, jbuf[JS_DT, k])
         Pk = p - dp_loss
         dPk = dpdA - dloss * sg * dqdA
         if junctions.total_pressure:
             # p + rho u^2 / 2 is continuous: no energy is made at the node (Formaggia et al. 2003)
             Pk += 0.5 * ends.rho * u * u
             dPk += ends.rho * u * (dqdA - u) / Ak  # du/dA = (dq/dA - u) / A
-        jbuf.M[k] = sg * dqdA
+        jbuf[JS_M, k] = sg * dqdA
         if k == 0:
             P0 = Pk
             g0 = dPk
         else:
-            jbuf.R[k] = P0 - Pk
-            jbuf.D[k] = -dPk
+            jbuf[JS_R, k] = P0 - Pk
+            jbuf[JS_D, k] = -dPk
             rmax_p = max(rmax_p, abs(P0 - Pk))
     return r0, qscale, pscale, g0, rmax_p
 
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _junction_newton_step(ne, r0, g0, jbuf):
-    """One Newton step on the end areas jbuf.A. The Jacobian is arrow-shaped (mass row M, pressure rows
+    """One Newton step on the end areas jbuf[JS_A]. The Jacobian is arrow-shaped (mass row M, pressure rows
     g0 dA_0 + D_k dA_k), so the step costs O(ne); an area that would not be positive is halved instead."""
     sum_m_over_d = 0.0
     sum_mr_over_d = 0.0
     for k in range(1, ne):
-        sum_m_over_d += jbuf.M[k] / jbuf.D[k]
-        sum_mr_over_d += jbuf.M[k] * jbuf.R[k] / jbuf.D[k]
-    d0 = (-r0 + sum_mr_over_d) / (jbuf.M[0] - g0 * sum_m_over_d)
+        sum_m_over_d += jbuf[JS_M, k] / jbuf[JS_D, k]
+        sum_mr_over_d += jbuf[JS_M, k] * jbuf[JS_R, k] / jbuf[JS_D, k]
+    d0 = (-r0 + sum_mr_over_d) / (jbuf[JS_M, 0] - g0 * sum_m_over_d)
     for k in range(ne):
-        step_k = d0 if k == 0 else (-jbuf.R[k] - g0 * d0) / jbuf.D[k]
-        Anew = jbuf.A[k] + step_k
+        step_k = d0 if k == 0 else (-jbuf[JS_R, k] - g0 * d0) / jbuf[JS_D, k]
+        Anew = jbuf[JS_A, k] + step_k
         if not (Anew > 0.0):
-            Anew = 0.5 * jbuf.A[k]
-        jbuf.A[k] = Anew
+            Anew = 0.5 * jbuf[JS_A, k]
+        jbuf[JS_A, k] = Anew
 
 
 @njit(cache=True, error_model="numpy")
@@ -351,9 +355,9 @@ def couple_junctions(An, Qn, A, Q, ends, junctions, xprev, ctl, step, jbuf, sub)
             if sub.theta < 1.0 and not sub.seg_fast[e // 2]:
                 continue  # a one-step end inside the step: its state is the one at t^{n+1}
             ib, i1, i2, sg = _end_node(ends.off, ends.nn, e)
-            An[ib] = jbuf.A[k]
-            Qn[ib] = jbuf.q[k]
-            xprev[e] = sg * jbuf.q[k]
+            An[ib] = jbuf[JS_A, k]
+            Qn[ib] = jbuf[JS_Q, k]
+            xprev[e] = sg * jbuf[JS_Q, k]
 
 
 # ---- boundaries -----------------------------------------------------------------------------------
@@ -481,17 +485,19 @@ def max_courant(A, Q, ends, seg_dt, out_seg):
 def _store_sample(A, Q, An, Qn, w, k, probes, rec):
     """Sample k of the stored series: (1 - w) (A, Q) + w (An, Qn) at every probe (if `probes`) and node."""
     if probes:
-        for p in range(rec.probe_i.shape[0]):
-            i = rec.probe_i[p]
-            v = rec.probe_w[p]
-            rec.probe_A[p, k] = ((1.0 - w) * ((1.0 - v) * A[i] + v * A[i + 1])
-                                 + w * ((1.0 - v) * An[i] + v * An[i + 1]))
-            rec.probe_Q[p, k] = ((1.0 - w) * ((1.0 - v) * Q[i] + v * Q[i + 1])
-                                 + w * ((1.0 - v) * Qn[i] + v * Qn[i + 1]))
+        probe_i, probe_w, probe_A, probe_Q = rec.probe_i, rec.probe_w, rec.probe_A, rec.probe_Q
+        for p in range(probe_i.shape[0]):
+            i = probe_i[p]
+            v = probe_w[p]
+            probe_A[p, k] = ((1.0 - w) * ((1.0 - v) * A[i] + v * A[i + 1])
+                             + w * ((1.0 - v) * An[i] + v * An[i + 1]))
+            probe_Q[p, k] = ((1.0 - w) * ((1.0 - v) * Q[i] + v * Q[i + 1])
+                             + w * ((1.0 - v) * Qn[i] + v * Qn[i + 1]))
     if rec.store_fields:
+        field_A, field_Q = rec.field_A, rec.field_Q
         for i in range(A.shape[0]):
-            rec.field_A[k, i] = (1.0 - w) * A[i] + w * An[i]
-            rec.field_Q[k, i] = (1.0 - w) * Q[i] + w * Qn[i]
+            field_A[k, i] = (1.0 - w) * A[i] + w * An[i]
+            field_Q[k, i] = (1.0 - w) * Q[i] + w * Qn[i]
 
 
 @njit(cache=True, inline="always")
@@ -499,11 +505,14 @@ def _record_before_step(A, Q, step, ks, rec):
     """The probes at this step (with rec.probe_every_step), and a stored sample due at t = 0; returns the
     next stored sample's index."""
     if rec.probe_every_step:
-        for p in range(rec.probe_i.shape[0]):
-            i = rec.probe_i[p]
-            w = rec.probe_w[p]
-            rec.probe_A[p, step] = (1.0 - w) * A[i] + w * A[i + 1]
-            rec.probe_Q[p, step] = (1.0 - w) * Q[i] + w * Q[i + 1]
+        # the arrays bound once: a namedtuple's attribute read inside the loop costs a reference count
+        # increment and decrement at every iteration (see JS_W)
+        probe_i, probe_w, probe_A, probe_Q = rec.probe_i, rec.probe_w, rec.probe_A, rec.probe_Q
+        for p in range(probe_i.shape[0]):
+            i = probe_i[p]
+            w = probe_w[p]
+            probe_A[p, step] = (1.0 - w) * A[i] + w * A[i + 1]
+            probe_Q[p, step] = (1.0 - w) * Q[i] + w * Q[i + 1]
     if step == 0 and rec.store_t.shape[0] > 0 and rec.store_t[0] <= 0.0:
         _store_sample(A, Q, A, Q, 0.0, 0, not rec.probe_every_step, rec)
         return 1
@@ -524,12 +533,11 @@ def _record_after_step(A, Q, An, Qn, step, ks, rec, dt):
 
 @njit(cache=True)
 def _junction_buffers(jptr):
-    """Scratch for the junction Newton (JunctionScratch): one entry per end of the largest junction."""
+    """Scratch for the junction Newton: rows JS_W ... JS_DT, one column per end of the largest junction."""
     ne_max = 1
     for jn in range(jptr.shape[0] - 1):
         ne_max = max(ne_max, jptr[jn + 1] - jptr[jn])
-    return JunctionScratch(np.empty(ne_max), np.empty(ne_max), np.empty(ne_max), np.empty(ne_max), np.empty(ne_max),
-                           np.empty(ne_max), np.empty(ne_max))
+    return np.empty((7, ne_max))
 
 
 @njit(cache=True)
