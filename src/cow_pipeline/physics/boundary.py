@@ -17,7 +17,9 @@ Every impedance outlet is one kernel path: its impedance is (or is fitted as)
 Z(omega) = R_inf + sum_m R_m / (1 + i omega tau_m), so p = p_out + R_inf q + sum_m y_m with
 tau_m y_m' = R_m q - y_m, each y_m advanced by the trapezoidal rule coupled implicitly to the vessel end
 (`relaxation_terms`). The three-element Windkessel is the case M = 1 (R_inf = R1, R_1 = R2,
-tau_1 = R2 C); a resistance has M = 0; the structured tree is fitted by physics/structured_tree.py.
+tau_1 = R2 C); a resistance has M = 0.
+The structured tree (physics/structured_tree.py) adds complex-conjugate pairs (`pair_terms`):
+R'_j / (1 + i omega tau'_j) + conjugate, R'_j and tau'_j complex, one complex state each.
 To add an outlet model: a class here with `relaxation_terms(ctx)` and an entry in `BOUNDARY_KINDS`.
 """
 
@@ -86,42 +88,66 @@ class _Prescribed:
 
 
 class _ImpedanceOutlet:
-    """Shared behaviour of outlets p = p_out + z * q given by `relaxation_terms(ctx)`.
+    """Shared behaviour of outlets p = p_out + z * q given by `relaxation_terms(ctx)` (real terms) and
+    `pair_terms(ctx)` (complex-conjugate pairs; none but for the structured tree).
 
-    Kernel parameters: [R_inf, p_out, M, R_1, tau_1, ..., R_M, tau_M]; state: [q_prev, y_1, ..., y_M]."""
+    Kernel parameters (solver/kernels.py, `_impedance_affine`):
+        [R_inf, p_out, M, R_1, tau_1, ..., R_M, tau_M, N, Re R'_1, Im R'_1, Re tau'_1, Im tau'_1, ...]
+    the M real terms R_m / (1 + i w tau_m), then the N pairs R'_j / (1 + i w tau'_j) + conjugate;
+    state: [q_prev, y_1, ..., y_M, Re y'_1, Im y'_1, ..., Re y'_N, Im y'_N] (a pair adds 2 Re y'_j to p)."""
 
     role: ClassVar[str] = "impedance"
     code: ClassVar[int] = CODE_IMPEDANCE
 
+    def pair_terms(self, ctx):
+        """(R'_j, tau'_j) of the complex-conjugate pairs [dyn s/cm^5, s], complex: none here."""
+        return (), ()
+
     def pack(self, ctx):
         r_inf, p_out, R, tau = self.relaxation_terms(ctx)
+        R_pair, tau_pair = self.pair_terms(ctx)
         row = [r_inf, p_out, float(len(R))]
         for r, t in zip(R, tau):
             row += [r, t]
+        row.append(float(len(R_pair)))
+        for r, t in zip(R_pair, tau_pair):
+            row += [r.real, r.imag, t.real, t.imag]
         return np.array(row)
 
     def n_state(self, ctx) -> int:
-        return 1 + len(self.relaxation_terms(ctx)[2])
+        return 1 + len(self.relaxation_terms(ctx)[2]) + 2 * len(self.pair_terms(ctx)[0])
 
     def impedance(self, omega, ctx):
         r_inf, _, R, tau = self.relaxation_terms(ctx)
-        return r_inf + sum(r / (1.0 + 1j * omega * t) for r, t in zip(R, tau))
+        z = r_inf + sum(r / (1.0 + 1j * omega * t) for r, t in zip(R, tau))
+        for r, t in zip(*self.pair_terms(ctx)):
+            z = z + r / (1.0 + 1j * omega * t) + np.conj(r) / (1.0 + 1j * omega * np.conj(t))
+        return z
 
     def mean_relation(self, ctx):
         r_inf, p_out, R, _ = self.relaxation_terms(ctx)
+        R_pair, _ = self.pair_terms(ctx)
+        if R_pair:
+            return r_inf + sum(R) + 2.0 * sum(r.real for r in R_pair), p_out
         return r_inf + sum(R), p_out
 
     def describe(self, ctx) -> dict:
         """What summary.json reports of the outlet: its kind, zero-frequency resistance and relaxation terms."""
         r_inf, p_out, R, tau = self.relaxation_terms(ctx)
-        return {"kind": self.kind, "R_total_dyn_s_cm5": r_inf + sum(R), "relaxation_terms": len(R)}
+        return {"kind": self.kind, "R_total_dyn_s_cm5": self.mean_relation(ctx)[0], "relaxation_terms": len(R)}
 
     def initial_state(self, q_harmonics, omegas, ctx):
-        """[q(0), y_m(0)] with y_m = R_m / (1 + i omega tau_m) Q at each harmonic (omega = 0: R_m Q_0)."""
+        """[q(0), y_m(0), Re y'_j(0), Im y'_j(0)] with, for q = Re sum_k Q_k e^{i w_k t}, y_m = Re sum_k
+        R_m / (1 + i w_k tau_m) Q_k (w = 0: R_m Q_0) and, a pair's y' being complex though q is real,
+        y'_j = sum_k [H_j(w_k) Q_k + H_j(-w_k) conj(Q_k)] / 2, H_j(w) = R'_j / (1 + i w tau'_j)."""
         _, _, R, tau = self.relaxation_terms(ctx)
         q0 = float(sum(np.real(q) for q in q_harmonics))
         ys = [float(sum(np.real(r / (1.0 + 1j * w * t) * q) for w, q in zip(omegas, q_harmonics)))
               for r, t in zip(R, tau)]
+        for r, t in zip(*self.pair_terms(ctx)):
+            y = sum(0.5 * (r / (1.0 + 1j * w * t) * q + r / (1.0 - 1j * w * t) * np.conj(q))
+                    for w, q in zip(omegas, q_harmonics))
+            ys += [float(np.real(y)), float(np.imag(y))]
         return np.array([q0, *ys])
 
 
@@ -319,8 +345,9 @@ TREE_SPEC = (
 @dataclass(frozen=True, kw_only=True)
 class StructuredTreeOutlet(_ImpedanceOutlet):
     """Olufsen's structured tree (thesis 3.3; physics/structured_tree.py): the root impedance of an
-    asymmetric binary tree, fitted as passive relaxation terms for the step (the fit is cached per tree,
-    blood and period)."""
+    asymmetric binary tree, fitted for the step by a passive rational function (vector fitting: real
+    terms and complex-conjugate pairs, Z(0) exact, within 0.1 % at harmonics 1-32 of the period; the fit
+    is cached per tree, blood and period)."""
 
     kind: ClassVar[str] = "structured_tree"
     node: str
@@ -355,17 +382,25 @@ class StructuredTreeOutlet(_ImpedanceOutlet):
                                r_min_cm=self.r_min_cm, k1_dyn_cm2=self.k1_dyn_cm2, k2_per_cm=self.k2_per_cm,
                                k3_dyn_cm2=self.k3_dyn_cm2)
 
-    def fit(self, ctx) -> "st.RelaxationFit":
-        return st.tree_relaxation_fit(self.geometry, ctx.period_s, ctx.rho_g_cm3, ctx.mu_g_cm_s)
+    def fit(self, ctx) -> "st.RationalFit":
+        return st.tree_impedance_fit(self.geometry, ctx.period_s, ctx.rho_g_cm3, ctx.mu_g_cm_s)
 
     def relaxation_terms(self, ctx):
         f = self.fit(ctx)
         return f.r_inf, self.p_out_dyn_cm2, f.R, f.tau
 
+    def pair_terms(self, ctx):
+        f = self.fit(ctx)
+        return f.R_pair, f.tau_pair
+
     def describe(self, ctx) -> dict:
+        """As every impedance outlet's, and the fit: `fit_error` (largest |Z_fit - Z| / |Z| at harmonics
+        1..fit_harmonics), its conjugate pairs, the smallest Re Z_fit / Z(0) from 0 to 1e8 rad/s
+        (`fit_min_re_z`, >= 0: passive), and the tree."""
         f = self.fit(ctx)
         g = self.geometry
-        return {**super().describe(ctx), "fit_error": f.fit_error, "r_root_cm": self.r_root_cm,
+        return {**super().describe(ctx), "fit_error": f.fit_error, "fit_harmonics": st.CHECKED_HARMONICS,
+                "conjugate_pair_terms": len(f.R_pair), "fit_min_re_z": f.min_re_z, "r_root_cm": self.r_root_cm,
                 "r_min_cm": self.r_min_cm, "lrr": self.lrr, "tree_vessels": g.vessel_count()}
 
     def exact_impedance(self, omega, ctx):

@@ -273,30 +273,66 @@ def wave_intensity_grid(records, wia_series: dict, path: Path, vessels=None) -> 
     return _save(fig, path)
 
 
+def _around_zero(t_s):
+    """(t, order): one period's sample times with the last tenth moved before t = 0 (z(t) is periodic, and
+    its instantaneous part is a pulse about t = 0), and the order that takes the samples there."""
+    period = t_s[-1] + (t_s[1] - t_s[0])
+    t = np.where(t_s > 0.9 * period, t_s - period, t_s)
+    order = np.argsort(t, kind="stable")
+    return t[order], order
+
+
 def outlet_impedance(impedances, path: Path, *, label_scenarios: bool = False) -> Path:
-    """Modulus and phase of outlet input impedances at the period's harmonics (thesis figure 3.4), as
-    analysis/impedance.py's `outlet_impedances` computes them; for a structured tree the tree's own Z
-    (solid) and the fit the solver uses (dashed). `label_scenarios`: name each outlet's scenario."""
-    fig, (am, ap) = plt.subplots(1, 2, figsize=(11, 4.2))
+    """Modulus and phase of outlet input impedances at the period's harmonics (thesis figure 3.4), and the
+    impedance in time z(t) (3.23), as analysis/impedance.py's `outlet_impedances` computes them; for a
+    structured tree the tree's own Z (markers and solid lines, one colour per outlet) and the rational fit
+    the solver applies (dashed, its largest error at harmonics 1-32 in the legend).
+    `label_scenarios`: name each outlet's scenario."""
+    from matplotlib.lines import Line2D  # deferred: matplotlib, as for every figure here
+
+    fig, (am, ap, az) = plt.subplots(1, 3, figsize=(15, 4.8))
+    handles = []
+    fit_style = {"ls": (0, (3, 2)), "lw": 1.5, "color": "k", "alpha": 0.6}
     for z in impedances:
-        label = f"{z.kind} at {z.node}" + (f" ({z.scenario})" if label_scenarios else "")
+        label = f"{z.node}" + (f" ({z.scenario})" if label_scenarios else "")
+        marker = "o" if z.z_tree is not None else "s"
+        exact = z.z_tree if z.z_tree is not None else z.z_used
+        (line,) = am.plot(z.f_hz, np.abs(exact), marker + "-", ms=3, lw=1.2)
+        colour = line.get_color()
+        ap.plot(z.f_hz, np.degrees(np.angle(exact)), marker + "-", ms=3, lw=1.2, color=colour)
+        t, order = _around_zero(z.t_s)
+        az.plot(t, (z.zt_tree if z.z_tree is not None else z.zt_used)[order], "-", lw=1.2, color=colour)
         if z.z_tree is not None:
-            (line,) = am.plot(z.f_hz, np.abs(z.z_tree), "o-", ms=3, label=f"{label}: tree")
-            ap.plot(z.f_hz, np.angle(z.z_tree), "o-", ms=3, color=line.get_color())
-            am.plot(z.f_hz, np.abs(z.z_used), "--", color=line.get_color(), label=f"{label}: fit used by the solver")
-            ap.plot(z.f_hz, np.angle(z.z_used), "--", color=line.get_color())
+            am.plot(z.f_hz, np.abs(z.z_used), **fit_style)
+            ap.plot(z.f_hz, np.degrees(np.angle(z.z_used)), **fit_style)
+            az.plot(t, z.zt_used[order], **fit_style)
+            label += f": structured tree, fit within {100 * z.fit_error:.2g} %"
         else:
-            (line,) = am.plot(z.f_hz, np.abs(z.z_used), "s-", ms=3, label=label)
-            ap.plot(z.f_hz, np.angle(z.z_used), "s-", ms=3, color=line.get_color())
-    am.set_xlabel("frequency [Hz]")
+            label += f": {z.kind}"
+        handles.append(Line2D([], [], color=colour, marker=marker, ms=3, label=label))
+    if any(z.z_tree is not None for z in impedances):
+        handles.append(Line2D([], [], label="the tree's rational fit, as the solver applies it", **fit_style))
     am.set_ylabel("|Z| [dyn s/cm⁵]")
-    ap.set_xlabel("frequency [Hz]")
-    ap.set_ylabel("phase of Z [rad]")
+    am.set_title("modulus of Z at the harmonics", fontsize=9)
+    ap.set_ylabel("phase of Z [degrees]")
+    ap.set_title("phase of Z", fontsize=9)
     for ax in (am, ap):
+        ax.set_xlabel("frequency [Hz]")
+    az.set_xlabel("t [s] (periodic; drawn from -0.1 T to 0.4 T)")
+    if impedances:
+        period = impedances[0].t_s[-1] + (impedances[0].t_s[1] - impedances[0].t_s[0])
+        az.set_xlim(-0.1 * period, 0.4 * period)
+    az.set_ylabel("z(t) [dyn s/cm⁵ per s]")
+    az.set_title("impedance in time z(t) (3.23), from the harmonics shown", fontsize=9)
+    for ax in (am, ap, az):
         ax.grid(alpha=0.3)
-    am.legend(fontsize=7)
+    ap.axhline(0.0, color="0.5", lw=0.6)
+    az.axhline(0.0, color="0.5", lw=0.6)
+    ncol = 1 if len(handles) <= 4 else (2 if len(handles) <= 12 else 3)
+    fig.legend(handles=handles, loc="lower center", ncol=ncol, fontsize=8, frameon=False)
+    rows = -(-len(handles) // ncol)
     fig.suptitle("Outlet input impedance at the harmonics of the period", fontsize=10)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, min(0.5, (0.16 * rows + 0.1) / fig.get_figheight()), 1, 1))
     return _save(fig, path)
 
 

@@ -222,8 +222,9 @@ def make_figures(patient_results: Path, records, metrics, wia_series: dict, fig_
                       tuple(named)))
     if any(b.kind == "structured_tree" for r in shown for b in r.case.boundaries):
         out.append(Figure("impedance", "Outlet impedance",
-                          "Modulus and phase of each outlet's input impedance (thesis figure 3.4): structured trees "
-                          "(their own recursion, and the passive fit the solver uses) and Windkessels."
+                          "Modulus and phase of each outlet's input impedance at the harmonics of the period "
+                          "(thesis figure 3.4), and the impedance in time z(t) (3.23): structured trees (their own "
+                          "recursion, and the passive rational fit the solver applies, dashed) and Windkessels."
                           + ("" if sel.is_whole else " The outlets of the drawn vessels (else of the largest)."),
                           figures.outlet_impedance(outlet_impedances(shown, nodes=_impedance_nodes(control.case, sel)),
                                                    fig_dir / "outlet_impedance.png", label_scenarios=len(shown) > 1)))

@@ -243,7 +243,9 @@ class Grid:
         self.boundary_ctx = bc.BoundaryContext(rho_g_cm3=blood.density_g_cm3, mu_g_cm_s=blood.viscosity_g_cm_s,
                                                period_s=self.case.period_s)
         rows = [b.pack(self.boundary_ctx) for b in self.boundaries]
-        # one table, each model's row as long as it needs (the kernel reads a row's own length from it)
+        # one table, each model's row as long as it needs (the kernel reads a row's own length from it): an
+        # impedance outlet's row is R_inf, p_out, M, M (R, tau) pairs, N, N (Re R', Im R', Re tau', Im tau')
+        # (physics/boundary.py, `_ImpedanceOutlet`); the zeros that pad a shorter row are never read
         self.bpar = np.zeros((len(rows), max([len(r) for r in rows] + [1])))
         for k, r in enumerate(rows):
             self.bpar[k, :len(r)] = r

@@ -365,20 +365,46 @@ def couple_junctions(An, Qn, A, Q, ends, junctions, xprev, ctl, step, jbuf, sub)
 @njit(cache=True, error_model="numpy", inline="always")
 def _impedance_affine(b, code, bpar, bstate, dt):
     """An outlet's pressure as affine in its outflow x over the step, p = alpha + (beta + R1) x: for
-    CODE_IMPEDANCE p = p_out + R_inf x + sum_m y_m with tau_m y_m' = R_m x - y_m (trapezoidal; bpar row:
-    R_inf, p_out, the number of terms, then (R_m, tau_m) pairs); zeros for a prescribed flow."""
+    CODE_IMPEDANCE p = p_out + R_inf x + sum_m y_m + 2 Re sum_j y'_j with tau_m y_m' = R_m x - y_m
+    (trapezoidal) and the same for the complex pairs (`_pair_affine`); bpar row: R_inf, p_out, the number
+    of real terms M, their (R_m, tau_m), then the pairs (physics/boundary.py, `_ImpedanceOutlet`); zeros
+    for a prescribed flow."""
     if code != CODE_IMPEDANCE:
         return 0.0, 0.0, 0.0
     R1 = bpar[b, 0]
     alpha = bpar[b, 1]
     beta = 0.0
     xp = bstate[b, 0]
-    for m in range(int(bpar[b, 2])):
+    n_real = int(bpar[b, 2])
+    for m in range(n_real):
         Rm = bpar[b, 3 + 2 * m]
         k = dt / (2.0 * bpar[b, 4 + 2 * m])
         alpha += ((1.0 - k) * bstate[b, 1 + m] + k * Rm * xp) / (1.0 + k)
         beta += k * Rm / (1.0 + k)
+    alpha, beta = _pair_affine(b, n_real, bpar, bstate, dt, xp, alpha, beta)
     return R1, alpha, beta
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _pair_term(b, n_real, j, bpar):
+    """Complex-conjugate pair j of outlet b (after its n_real real terms): (R'_j, tau'_j), both complex;
+    its parameters at 4 + 2 n_real + 4 j (Re R', Im R', Re tau', Im tau') and state at 1 + n_real + 2 j."""
+    c = 4 + 2 * n_real + 4 * j
+    return complex(bpar[b, c], bpar[b, c + 1]), complex(bpar[b, c + 2], bpar[b, c + 3])
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _pair_affine(b, n_real, bpar, bstate, dt, xp, alpha, beta):
+    """The pairs' part of `_impedance_affine`: tau' dy'/dt = R' x - y' is the real terms' trapezoidal step with
+    complex R', tau' (one complex state y', stored as two reals), and the pair adds y' + conj(y') = 2 Re y'
+    to the pressure. Returns (alpha, beta) with the pairs added; unchanged when there are none."""
+    for j in range(int(bpar[b, 3 + 2 * n_real])):
+        Rj, tauj = _pair_term(b, n_real, j, bpar)
+        k = dt / (2.0 * tauj)
+        y = complex(bstate[b, 1 + n_real + 2 * j], bstate[b, 2 + n_real + 2 * j])
+        alpha += 2.0 * (((1.0 - k) * y + k * Rj * xp) / (1.0 + k)).real
+        beta += 2.0 * (k * Rj / (1.0 + k)).real
+    return alpha, beta
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -412,12 +438,21 @@ def _boundary_newton(b, e, ib, s, sg, W, wave, A0_guess, ends, junctions, bounda
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _advance_impedance(b, bpar, bstate, dt, x):
-    """An impedance outlet's relaxation terms y_m over the step with the accepted outflow x (trapezoidal)."""
+    """An impedance outlet's relaxation terms y_m, then its pairs' y'_j, over the step with the accepted
+    outflow x (trapezoidal)."""
     xp = bstate[b, 0]
-    for m in range(int(bpar[b, 2])):
+    n_real = int(bpar[b, 2])
+    for m in range(n_real):
         Rm = bpar[b, 3 + 2 * m]
         k = dt / (2.0 * bpar[b, 4 + 2 * m])
         bstate[b, 1 + m] = ((1.0 - k) * bstate[b, 1 + m] + k * Rm * (xp + x)) / (1.0 + k)
+    for j in range(int(bpar[b, 3 + 2 * n_real])):
+        Rj, tauj = _pair_term(b, n_real, j, bpar)
+        k = dt / (2.0 * tauj)
+        i = 1 + n_real + 2 * j
+        y = ((1.0 - k) * complex(bstate[b, i], bstate[b, i + 1]) + k * Rj * (xp + x)) / (1.0 + k)
+        bstate[b, i] = y.real
+        bstate[b, i + 1] = y.imag
     bstate[b, 0] = x
 
 

@@ -17,18 +17,20 @@ The lumped model of the network, linear about the mean state:
 
     C_i dP_i/dt = sum of the piece flows into point i - the outlet's flow x at i        (S.1)
     L_p dQ_p/dt = P_a - P_b - R_p Q_p                     (piece p from point a to b)   (S.2)
-    x = (P_i - sum_m y_m) / R_inf,   tau_m dy_m/dt = R_m x - y_m       (outlet at i)    (S.3)
+    x = (P_i - sum_m y_m - 2 Re sum_j y'_j) / R_inf,   tau_m dy_m/dt = R_m x - y_m   (outlet at i)  (S.3)
+    tau'_j dy'_j/dt = R'_j x - y'_j      (complex R'_j, tau'_j: a structured tree's conjugate pairs)  (S.4)
 
 with P the pressures of the network nodes and of points along each vessel (a vessel is cut into pieces of
 about PIECE_CM, at most MAX_PIECES), Q the pieces' flows and y the states of every relaxation element of
-an impedance outlet (the Windkessel capacitor; a structured tree's fitted terms, of either sign). A piece
+an impedance outlet (the Windkessel capacitor; a structured tree's fitted terms, of either sign, and its
+conjugate pairs, each y' = u + i v two real states, a 2x2 block of the system). A piece
 holds the compliance int A / (rho c(A)^2) dx at the mean state (half at each of its points), the
 inertance rho int dx / A and the resistance rho int K_R(A) / A^2 dx plus the linear part (a + 2 b |q|) of
 a stenosis loss inside it. Flow inlets add nothing; prescribed-pressure nodes hold P = 0.
 
-Written M dz/dt = K z (M diagonal: C, L, tau), the modes are the eigenvectors v_j of J = M^-1 K with
-rates s_j (complex for ringing) and left eigenvectors w_j; a mode changes by lambda_j = exp(s_j T) a
-cycle. If the first cycle changed the state by dz (the points' pressures from the volume change to the
+Written M dz/dt = K z (M diagonal: C, L, tau; 1 for a pair's two states), the modes are the
+eigenvectors v_j of J = M^-1 K with rates s_j (complex for ringing) and left eigenvectors w_j; a mode
+changes by lambda_j = exp(s_j T) a cycle. If the first cycle changed the state by dz (the points' pressures from the volume change to the
 nearest point, dA dx / C; the pieces' mean flows; the elements' states), mode j holds
 a_j = w_j' dz / (w_j' v_j) of that change and, decaying geometrically, still has a_j lambda_j / (1 -
 lambda_j) to go; that remainder is added to the state once, after the first cycle (pressures along each
@@ -75,11 +77,11 @@ class VesselPieces:
 
 @dataclass(frozen=True)
 class SlowModes:
-    """The modes of (S.1)-(S.3) kept for the correction: right eigenvectors `vectors` (n_states, n_modes),
+    """The modes of (S.1)-(S.4) kept for the correction: right eigenvectors `vectors` (n_states, n_modes),
     the rows `left` (n_modes, n_states) that give a state's share in each (left @ vectors = I), the rates
     `s` [1/s] and the change per cycle `lam` = exp(s T) (complex for ringing modes, in conjugate pairs);
-    the states: `vessels` (each vessel's points and pieces), `element_state` ((boundary k, element m) ->
-    row) and `point_C`, the compliance of every state row that is a point (0 elsewhere) [cm^5/dyn]."""
+    the states: `vessels` (each vessel's points and pieces), `element_state` ((boundary k, bstate column)
+    -> row) and `point_C`, the compliance of every state row that is a point (0 elsewhere) [cm^5/dyn]."""
 
     vectors: np.ndarray
     left: np.ndarray
@@ -124,8 +126,34 @@ def _pieces(grid, vi, q_mean, A_mean, c_mean, state_of, next_row) -> tuple[Vesse
             next_row + 2 * K - 1)
 
 
+def _outlet_elements(row, k, next_row, element_state):
+    """The state rows of impedance outlet k's elements (bpar row `row`, physics/boundary.py's layout), each
+    (state row, its M entry, its coefficient b_x of the outflow x, its weight w_p in the outlet's pressure,
+    its own K entries [(column, value)]): a real term (S.3) is (r, tau_m, R_m, 1, [(r, -1)]); a conjugate
+    pair (S.4), y' = u + i v, a = 1 / tau', is the 2x2 block u' = Re(a R') x - Re a u + Im a v,
+    v' = Im(a R') x - Im a u - Re a v with M = 1 and w_p = 2 for u (its pressure is 2 Re y'), 0 for v.
+    `element_state` gets (k, bstate column) -> state row. Returns (elements, the next free row)."""
+    elements = []
+    n_real = int(row[2])
+    for m in range(n_real):
+        element_state[(k, 1 + m)] = next_row
+        elements.append((next_row, row[4 + 2 * m], row[3 + 2 * m], 1.0, [(next_row, -1.0)]))
+        next_row += 1
+    for j in range(int(row[3 + 2 * n_real])):
+        c = 4 + 2 * n_real + 4 * j
+        a = 1.0 / complex(row[c + 2], row[c + 3])
+        b_x = a * complex(row[c], row[c + 1])
+        u, v = next_row, next_row + 1
+        element_state[(k, 1 + n_real + 2 * j)] = u
+        element_state[(k, 2 + n_real + 2 * j)] = v
+        elements.append((u, 1.0, b_x.real, 2.0, [(u, -a.real), (v, a.imag)]))
+        elements.append((v, 1.0, b_x.imag, 0.0, [(u, -a.imag), (v, -a.real)]))
+        next_row += 2
+    return elements, next_row
+
+
 def _network_equations(grid, q_mean, p_mean):
-    """(S.1)-(S.3) as M dz/dt = K z: the diagonal M, K as (rows, cols, values) triplets, the vessels'
+    """(S.1)-(S.4) as M dz/dt = K z: the diagonal M, K as (rows, cols, values) triplets, the vessels'
     pieces and the element rows; None when the outlets are not of that form."""
     case = grid.case
     roles = {b.node: b.role for b in case.boundaries}
@@ -143,11 +171,7 @@ def _network_equations(grid, q_mean, p_mean):
             continue
         if not grid.bpar[k, 0] > 0 or b.node not in node_state:
             return None  # no resistance in series with the elements: the outflow is not x = (P - y) / R
-        elements = []
-        for m in range(int(grid.bpar[k, 2])):
-            element_state[(k, m)] = next_row
-            elements.append((next_row, grid.bpar[k, 3 + 2 * m], grid.bpar[k, 4 + 2 * m]))
-            next_row += 1
+        elements, next_row = _outlet_elements(grid.bpar[k], k, next_row, element_state)
         outlets.append((node_state[b.node], grid.bpar[k, 0], elements))
     M = np.zeros(next_row)
     rows, cols, vals = [], [], []
@@ -166,16 +190,19 @@ def _network_equations(grid, q_mean, p_mean):
                     M[i] += 0.5 * vp.C[p]
                     add(r, i, sign)
                     add(i, r, -sign)
-    for i, r_inf, elements in outlets:
+    for i, r_inf, elements in outlets:  # (S.3), (S.4): x = (P_i - sum of the elements' weighted states) g
         g = 1.0 / r_inf
         add(i, i, -g)
-        for r, R_m, tau_m in elements:
-            M[r] = tau_m
-            add(i, r, g)
-            add(r, i, R_m * g)
-            add(r, r, -1.0)
-            for r2, _, _ in elements:
-                add(r, r2, -R_m * g)
+        for r, m_diag, b_x, w_p, own in elements:
+            M[r] = m_diag
+            if w_p:
+                add(i, r, w_p * g)
+            add(r, i, b_x * g)
+            for c, v in own:
+                add(r, c, v)
+            for r2, _, _, w_p2, _ in elements:
+                if w_p2:
+                    add(r, r2, -b_x * w_p2 * g)
     if not np.all(M > 0):
         return None
     return M, (np.array(rows), np.array(cols), np.array(vals)), tuple(vessels), element_state
@@ -228,7 +255,7 @@ def _modes_near_zero(M, triplets, T):
 
 
 def slow_modes(grid, q_mean, p_mean) -> SlowModes | None:
-    """The kept modes of (S.1)-(S.3); None when there are none or the outlets are not of that form.
+    """The kept modes of (S.1)-(S.4); None when there are none or the outlets are not of that form.
     `q_mean` per vessel [ml/s] and `p_mean` per grid node [dyn/cm^2]: the mean state (start.mean_state)."""
     eq = _network_equations(grid, q_mean, p_mean)
     if eq is None:
@@ -267,8 +294,8 @@ def correct_after_cycle(grid, modes: SlowModes, start, A, Q, bstate, xprev) -> N
         dz[list(vp.flow)] = np.diff(np.interp(vp.x_cm, x, _cumulative(x, Q[idx] - Q_start[idx]))) / np.diff(vp.x_cm)
     points = modes.point_C > 0
     dz[points] /= modes.point_C[points]  # volume to pressure
-    for (k, m), r in modes.element_state.items():
-        dz[r] = bstate[k, 1 + m] - bstate_start[k, 1 + m]
+    for (k, col), r in modes.element_state.items():
+        dz[r] = bstate[k, col] - bstate_start[k, col]
     a = modes.left @ dz  # each mode's share of the change
     b = a * modes.lam / (1.0 - modes.lam)  # what each still had to change
     shift = np.real(modes.vectors @ b)
@@ -291,8 +318,8 @@ def correct_after_cycle(grid, modes: SlowModes, start, A, Q, bstate, xprev) -> N
             Q[sl] += np.interp(x, xq, qq)
             xprev[2 * sid] = -Q[sl.start]  # the ends' last outflows, as the start sets them
             xprev[2 * sid + 1] = Q[sl.stop - 1]
-    for (k, m), r in modes.element_state.items():
-        bstate[k, 1 + m] += shift[r]
+    for (k, col), r in modes.element_state.items():
+        bstate[k, col] += shift[r]
     for k, bnd in enumerate(grid.boundaries):
         if bnd.role == "impedance":
             bstate[k, 0] = xprev[grid.bend[k]]
