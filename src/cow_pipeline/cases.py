@@ -21,6 +21,7 @@ compliances in cm^5/dyn as the thesis's Table 5.1 gives them):
                  solver: {...}, outlets: [outlet blocks replacing the patient's at the same nodes]}]
     sweeps: [{name, base, axes: [...]}]  # expands into more scenarios (sweeps.py)
     max_scenarios: 1000
+    calibrate: {scenario, targets: [...], parameters: [...], max_simulations}  # calibration.py
 
 `vessel: X` on an inlet means the from-node of X; on an outlet, the to-node of X.
 """
@@ -41,6 +42,7 @@ from .io.network_json import read_network_spec
 from .io.vessel_table import NetworkSpec
 from .io.yamlfile import read_yaml
 from .network import STENOSIS_SPEC, Blood, Friction, Network, Stenosis, Vessel, Wall
+from .outlet_factors import scaled_boundaries
 from .params import REQUIRED, Param, check_number, parse_block
 from .physics import structured_tree as st
 from .physics.boundary import TREE_SPEC, FlowInlet, ResistanceOutlet, StructuredTreeOutlet, Windkessel3
@@ -82,6 +84,9 @@ PATIENT_SPEC = (
     Param(name="sweeps", unit="-", default=(), kind=list, doc="parameter sweeps expanding into scenarios (sweeps.py)"),
     Param(name="max_scenarios", unit="-", default=MAX_SCENARIOS, kind=int,
           doc="largest number of scenarios the sweeps may expand to"),
+    Param(name="calibrate", unit="-", default=None, kind=dict,
+          doc="outlets calibrated to measurements (calibration.py; the calibrate, calibrate target and calibrate "
+              "parameter blocks); the factors found apply to every scenario"),
 )
 
 INLET_SPEC = (
@@ -181,7 +186,8 @@ def _steady_pressures(network, boundaries, blood):
 
 
 def _vessels_named(*blocks) -> frozenset:
-    """Every `vessel:` value in the scenarios' and sweeps' blocks (stenoses, outlets): vessels kept whole."""
+    """Every `vessel:` value in the scenarios', sweeps' and calibrate blocks (stenoses, outlets, targets): vessels kept
+    whole."""
     out, todo = set(), list(blocks)
     while todo:
         x = todo.pop()
@@ -236,9 +242,13 @@ def load_patient(path) -> dict:
     return parse_block("patient", PATIENT_SPEC, read_yaml(path), source=str(path))
 
 
-def build_cases(patient_yaml, *, network_spec: NetworkSpec | None = None) -> list[Case]:
+def build_cases(patient_yaml, *, network_spec: NetworkSpec | None = None,
+                calibration: dict | None = None) -> list[Case]:
     """All scenario cases of a patient. `network_spec` (io.network_json.read_network_spec) overrides the
-    patient's geometry source."""
+    patient's geometry source. `calibration`: a calibration.json record (calibration.py) whose outlet
+    factors and inflow scale apply to the patient's outlets and inlets in every scenario (a scenario's own
+    `outlets:` replace them as given); applied after the short-vessel fit, so that the network is the one
+    the calibration ran on."""
     patient_yaml = Path(patient_yaml)
     src = str(patient_yaml)
     base = patient_yaml.parent
@@ -279,13 +289,15 @@ def build_cases(patient_yaml, *, network_spec: NetworkSpec | None = None) -> lis
     merged = []
     if base_settings.fit_short_vessels:
         network, merged = fit_short_vessels(network, base_settings, rho=blood.density_g_cm3,
-                                            keep=_vessels_named(p["scenarios"], p["sweeps"]),
+                                            keep=_vessels_named(p["scenarios"], p["sweeps"], p["calibrate"]),
                                             steady_pressure=_steady_pressures(network, boundaries, blood))
         if merged:
             warnings.warn(f"{src}: {len(merged)} short vessel(s) given fewer cells or merged into their junctions, "
                           f"so that they do not set the network's time step (solver.fit_short_vessels): "
                           f"{describe_merged(merged)}", stacklevel=2)
         by_name = {v.name: v for v in network.vessels}
+    if calibration is not None:
+        boundaries = list(_calibrated(boundaries, calibration, src))
     base_solver = p["solver"] or {}
     scenarios = p["scenarios"] or [{"name": "baseline"}]
     cases = []
@@ -325,6 +337,27 @@ def build_cases(patient_yaml, *, network_spec: NetworkSpec | None = None) -> lis
     if p["max_scenarios"] < 1:
         raise InputError("must be at least 1", source=src, field="max_scenarios")
     return cases + expand_sweeps(p["sweeps"], cases, src=src, max_scenarios=p["max_scenarios"])
+
+
+def _calibrated(boundaries, record, src) -> tuple:
+    """The boundaries with a calibration record's factors applied (outlet_factors.py). The record must have
+    been made for these outlets: each of its nodes an outlet of the same kind."""
+    where = record.get("path") or "calibration.json"
+    outlets = record.get("outlets")
+    scale = record.get("inflow_scale", 1.0)
+    if not isinstance(outlets, dict) or isinstance(scale, bool) or not isinstance(scale, (int, float)) or not scale > 0:
+        raise InputError("not a calibration record (outlets: {node: factors}, inflow_scale > 0); accepted: the "
+                         "calibration.json that `cow-pipeline calibrate` writes", source=where, field="outlets")
+    by_node = {b.node: b for b in boundaries}
+    factors = {}
+    for n, o in outlets.items():
+        b = by_node.get(n)
+        if b is None or not isinstance(o, dict) or b.kind != o.get("kind"):
+            raise InputError(f"the calibration names an outlet at node '{n}' that {src} does not have (or not of "
+                             "that kind); accepted: a calibration.json made from this patient.yaml (rerun "
+                             "`cow-pipeline calibrate`)", source=where, field=f"outlets.{n}")
+        factors[n] = (float(o["resistance_factor"]), float(o["compliance_factor"]))
+    return scaled_boundaries(boundaries, factors, float(scale))
 
 
 def _inlet_waveform(block, d, base, src) -> PeriodicWaveform:

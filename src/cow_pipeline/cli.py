@@ -19,13 +19,14 @@ from typing import NamedTuple
 from .analysis.tables import analyse_patient
 from .batch import result_line, run_case, simulate_batch, with_cycles
 from .case_files import load_case_any
-from .cases import build_cases
+from .calibration import calibrate_patient, check_calibrate_block, read_calibration
+from .cases import build_cases, load_patient
 from .errors import CowError, InputError
 from .geometry import run_geometry
 from .io.analysis_files import write_analysis
 from .io.network_json import read_network_spec
 from .io.atomic import atomic_dir, atomic_write_text
-from .layout import ResultsLayout
+from .layout import CALIBRATION_FILE, ResultsLayout
 from .new_patient import new_patient
 from .patient_folder import check_patient, provenance_json
 from .report.cohort import build_cohort, patient_status
@@ -35,7 +36,8 @@ from .stage_status import FAILED, OK, input_hashes, write_status
 
 EXIT_BAD_INPUT = 2
 #: the workflow stage each stage command is (its status file's "stage")
-STAGE_OF_COMMAND = {"check": "check", "geometry": "geometry", "cases": "cases", "simulate-batch": "simulate",
+STAGE_OF_COMMAND = {"check": "check", "geometry": "geometry", "calibrate": "calibrate", "cases": "cases",
+                    "simulate-batch": "simulate",
                     "analyse": "analyse", "report": "report"}
 
 
@@ -73,6 +75,8 @@ def cmd_simulate_batch(args) -> Done:
 
 def cmd_check(args) -> Done:
     plan = check_patient(Path(args.patient_dir))
+    if plan.calibrated and plan.network != "segmentation":  # its fields against the network, no simulation
+        check_calibrate_block(plan.folder / "patient.yaml")
     if args.out:
         atomic_write_text(Path(args.out), provenance_json(plan))
     shown = ", ".join(plan.scenarios[:8]) + (f", ... ({len(plan.scenarios)} in all)" if len(plan.scenarios) > 8 else "")
@@ -84,9 +88,26 @@ def cmd_status(args) -> Done:
     return Done("\n".join(patient_status(pid, ResultsLayout.of(args.results, pid)) for pid in args.patients))
 
 
+def cmd_calibrate(args) -> Done:
+    spec = read_network_spec(Path(args.network), kind="network_json") if args.network else None
+    rec = calibrate_patient(Path(args.patient), network_spec=spec, say=lambda line: print(line, flush=True))
+    out = Path(args.out)
+    with atomic_dir(out) as tmp:
+        (tmp / CALIBRATION_FILE).write_text(json.dumps(rec, indent=1) + "\n")
+    missed = f"; missed: {', '.join(rec['missed'])}" if rec["missed"] else "; every target within its tolerance"
+    return Done(f"calibrated {rec['patient']}/{rec['scenario']}: "
+                + ", ".join(f"{p['name']} x{p['factor']:.4g}" for p in rec["parameters"])
+                + f"{missed}; {rec['simulations']} simulation(s), {rec['seconds']:.1f} s; "
+                f"wrote {out / CALIBRATION_FILE}")
+
+
 def cmd_cases(args) -> Done:
     spec = read_network_spec(Path(args.network), kind="network_json") if args.network else None
-    cases = build_cases(Path(args.patient), network_spec=spec)
+    calibration = read_calibration(Path(args.calibration)) if args.calibration else None
+    if calibration is None and load_patient(Path(args.patient))["calibrate"] is not None:
+        warnings.warn(f"{args.patient} has a calibrate: block, but no --calibration was given: these cases have the "
+                      "uncalibrated outlets (run `cow-pipeline calibrate` and pass its calibration.json)")
+    cases = build_cases(Path(args.patient), network_spec=spec, calibration=calibration)
     out = Path(args.out)
     if args.scenario:
         chosen = [c for c in cases if c.scenario == args.scenario]
@@ -180,10 +201,18 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("results", help="the results folder (one sub-folder per patient)")
     t.add_argument("--patients", nargs="+", required=True, help="the patients to list")
     t.set_defaults(func=cmd_status)
+    q = sub.add_parser("calibrate", help="calibrate a patient's outlets to its calibrate: targets")
+    q.add_argument("patient", help="patient.yaml with a calibrate: block")
+    q.add_argument("--network", help="network.json from the geometry stage (default: the patient's table)")
+    q.add_argument("--out", required=True, help=f"output folder ({CALIBRATION_FILE})")
+    add_status_options(q)
+    q.set_defaults(func=cmd_calibrate)
     c = sub.add_parser("cases", help="write one case JSON per scenario of a patient")
     c.add_argument("patient", help="patient.yaml")
     c.add_argument("--network", help="network.json from the geometry stage (default: the patient's table)")
     c.add_argument("--scenario", help="write only this scenario, to the file --out")
+    c.add_argument("--calibration", help="calibration.json (`cow-pipeline calibrate`): its outlet factors apply to "
+                                         "every scenario")
     c.add_argument("--out", required=True, help="output folder (or file, with --scenario)")
     add_status_options(c)
     c.set_defaults(func=cmd_cases)

@@ -8,6 +8,7 @@ stage's job removes when it starts (the same patient's outputs of the later stag
     results/<patient>/
         provenance.json                       check
         geometry/{network.json, vessels.csv, qc.png}      geometry (segmentation patients only)
+        calibration/calibration.json          calibrate (patients with a calibrate: block only)
         cases/<scenario>.json                 cases
         sim/<scenario>/{waveforms.csv, summary.json, fields.npz, case.json}, sim/batch_<k>.json   simulate
         analysis/{metrics.csv, sweep.csv, territories.csv, <scenario>/{wia,wia_series}.csv}   analyse
@@ -25,9 +26,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 #: the per-patient stages in the order they run
-STAGES = ("check", "geometry", "cases", "simulate", "analyse", "report")
+STAGES = ("check", "geometry", "calibrate", "cases", "simulate", "analyse", "report")
 #: the name of the cohort folder under the results folder (never a patient's name)
 COHORT = "cohort"
+#: the calibrate stage's record in its folder (calibration.py)
+CALIBRATION_FILE = "calibration.json"
 
 
 @dataclass(frozen=True)
@@ -77,6 +80,16 @@ class ResultsLayout:
     @property
     def geometry_qc(self) -> Path:
         return self.geometry_dir / "qc.png"
+
+    # calibrate
+    @property
+    def calibration_dir(self) -> Path:
+        return self.root / "calibration"
+
+    @property
+    def calibration(self) -> Path:
+        """The calibrate stage's record: the factors the patient's cases are built with."""
+        return self.calibration_dir / CALIBRATION_FILE
 
     # cases
     @property
@@ -147,6 +160,7 @@ class ResultsLayout:
         return {
             "check": [self.provenance],
             "geometry": [self.geometry_dir],
+            "calibrate": [self.calibration_dir],
             "cases": [self.cases_dir],
             "simulate": [self.sim_dir],
             "analyse": [self.analysis_dir],

@@ -37,6 +37,7 @@ class PatientPlan:
     network: str  # where the vessel network comes from: vessel_table, network_json or segmentation
     network_file: Path
     scenarios: tuple  # names, hand-written ones first, then the sweeps' (file names of the cases)
+    calibrated: bool = False  # patient.yaml has a calibrate: block (the calibrate stage runs before cases)
 
 
 # files of a patient folder that no result depends on: its description, the Snakefile that
@@ -153,7 +154,7 @@ def plan_patient(folder) -> PatientPlan:
                              field="geometry")
         network, network_file = "segmentation", found[0]
     return PatientPlan(patient=folder.name, folder=folder, raw=raw, network=network, network_file=network_file,
-                       scenarios=_scenario_names(p, src))
+                       scenarios=_scenario_names(p, src), calibrated=p["calibrate"] is not None)
 
 
 def check_patient(folder) -> PatientPlan:

@@ -26,6 +26,7 @@ def test_every_documented_path_is_the_layouts():
     made = {
         "provenance.json": P.provenance, "geometry/network.json": P.geometry_network,
         "geometry/vessels.csv": P.geometry_vessels, "geometry/qc.png": P.geometry_qc,
+        "calibration/calibration.json": P.calibration,
         "cases/<scenario>.json": P.case_file("<scenario>"),
         "sim/<scenario>/waveforms.csv": P.scenario_dir("<scenario>") / "waveforms.csv",
         "sim/<scenario>/summary.json": P.scenario_dir("<scenario>") / "summary.json",
@@ -70,7 +71,8 @@ def test_a_result_folder_finds_its_patients_layout_only_inside_one():
 
 
 def test_a_stage_invalidates_the_later_stages_only():
-    outputs = {"check": {"provenance.json"}, "geometry": {"geometry"}, "cases": {"cases"}, "simulate": {"sim"},
+    outputs = {"check": {"provenance.json"}, "geometry": {"geometry"}, "calibrate": {"calibration"}, "cases": {"cases"},
+               "simulate": {"sim"},
                "analyse": {"analysis"}, "report": {"report.html", "figures"}}
     status = {s: f"status/{'simulate_*' if s == 'simulate' else s}.json" for s in STAGES}
     for i, stage in enumerate(STAGES):

@@ -1,5 +1,6 @@
 # cases: patient.yaml + network -> cases/<scenario>.json, one self-contained case per scenario (all of
-# the patient's scenarios and sweeps, in one job; the folder is written whole).
+# the patient's scenarios and sweeps, in one job; the folder is written whole). A patient with a
+# `calibrate:` block gets its outlets from the calibrate rule's calibration.json (calibrate.smk).
 
 
 rule cases:
@@ -7,6 +8,7 @@ rule cases:
         checked=lambda wc: checked(wc.patient),
         network=lambda wc: geometry_source(wc.patient),
         files=lambda wc: patient_files(wc.patient),
+        calibration=lambda wc: calibration_of(wc.patient),
     output:
         directory(path_str(PATTERN.cases_dir)),
     conda:
@@ -27,7 +29,11 @@ rule cases:
         network_arg=lambda wc, input: (
             f"--network {input.network}" if input.network.endswith(".json") else ""
         ),
-        inputs=lambda wc, input: status_inputs(dict.fromkeys([input.network, *input.files])),
+        calibration_arg=lambda wc, input: (
+            f"--calibration {input.calibration}/calibration.json" if input.calibration else ""
+        ),
+        inputs=lambda wc, input: status_inputs(dict.fromkeys([input.network, *input.files, *input.calibration])),
     shell:
-        "rm -rf {params.later} && {params.cow} cases {params.patient} {params.network_arg} --out {output} "
+        "rm -rf {params.later} && {params.cow} cases {params.patient} {params.network_arg} "
+        "{params.calibration_arg} --out {output} "
         "--status {log.status} --status-inputs {params.inputs} > {log.text} 2>&1"

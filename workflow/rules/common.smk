@@ -144,6 +144,11 @@ def geometry_source(pid):
     return str(PLANS[pid].network_file)
 
 
+def calibration_of(pid):
+    """The calibrate rule's output for a patient with a `calibrate:` block (else nothing): its cases' outlets."""
+    return [path_str(layout(pid).calibration_dir)] if PLANS[pid].calibrated else []
+
+
 def qc_image(pid):
     """The geometry stage's QC render, for patients whose network comes from a segmentation."""
     return [path_str(layout(pid).geometry_qc)] if pid in geometry_patients() else []

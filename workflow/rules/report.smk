@@ -11,6 +11,7 @@ rule report:
         batches=lambda wc: batch_manifests(wc.patient),
         provenance=lambda wc: checked(wc.patient),
         geometry=lambda wc: qc_image(wc.patient),
+        calibration=lambda wc: calibration_of(wc.patient),
         files=lambda wc: patient_files(wc.patient),
     output:
         html=path_str(PATTERN.report_html),

@@ -347,6 +347,27 @@ def _geometry_qc(patient_results: Path, sel: VesselSelection) -> dict | None:
             "table": table_html(shown, left=("vessel", "label", "QC flags")) if len(listed) else None}
 
 
+def _calibration(patient_results: Path) -> dict | None:
+    """calibration/calibration.json's tables for the report (the same rows as the file), or None."""
+    path = ResultsLayout(patient_results).calibration
+    if not path.is_file():
+        return None
+    d = read_json(path)
+    targets = pd.DataFrame([{"target": t["name"], "value": t["value"], "tolerance": t["tolerance"],
+                             "weight": t["weight"], "linear fit": t["linear_fit"],
+                             "reached": float("nan") if t["reached"] is None else t["reached"],
+                             "within tolerance": {True: "yes", False: "NO", None: "not simulated"}[t["within_tolerance"]]}
+                            for t in d["targets"]])
+    params = pd.DataFrame([{"parameter": p["name"], "outlets": ", ".join(p["vessels"]) or "every flow inlet",
+                            "factor": p["factor"], "linear fit": p["linear_fit_factor"], "lower": p["lower"],
+                            "upper": p["upper"]} for p in d["parameters"]])
+    return {"scenario": d["scenario"], "converged": d["converged"], "missed": ", ".join(d["missed"]),
+            "simulations": d["simulations"], "linear_evaluations": d["linear_evaluations"],
+            "linear_seconds": f"{d['linear_seconds']:.2f}", "seconds": f"{d['seconds']:.1f}",
+            "targets": table_html(targets, digits=5, left=("target", "within tolerance")),
+            "parameters": table_html(params, digits=5, left=("parameter", "outlets"))}
+
+
 def _provenance_record(patient_results: Path) -> dict | None:
     """The workflow's provenance.json (written by the check stage) for the report: when the patient was
     checked, with which software, the configuration as written and every input with its SHA-256."""
@@ -447,4 +468,5 @@ def _render(patient_results, records, metrics, wia, order, figs, patient_dir, pl
         git_revision=provenance.git_revision(), versions=table_html(versions),
         provenance_record=_provenance_record(patient_results),
         references=meta.get("references") or [], geometry_qc=_geometry_qc(patient_results, sel),
+        calibration=_calibration(patient_results),
     )
