@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test test-fast venv lint clean browser
+.PHONY: demo test test-fast venv lint clean browser slurm
 
 venv: $(STAMP)
 
@@ -25,6 +25,18 @@ browser:
 	    || echo "warning: could not install chromium; the browser test will be skipped"; \
 	else echo "note: chromium/chromedriver missing and not root: the report browser test will be skipped"; fi
 
+# The SLURM test (tests/workflow/test_slurm.py) starts a one-node SLURM cluster in a scratch folder. As root
+# this installs Debian's slurm-wlm and munge when missing; the test starts its own daemons (own munge socket,
+# free ports) beside any the install started; elsewhere the test says why it is skipped.
+slurm:
+	@PATH="$$PATH:/usr/sbin:/sbin"; if command -v sbatch >/dev/null && command -v slurmctld >/dev/null && command -v slurmd >/dev/null \
+	    && command -v munged >/dev/null; then :; \
+	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	  echo "installing slurm-wlm and munge (apt-get) for the SLURM test"; \
+	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq slurm-wlm munge >/dev/null) \
+	    || echo "warning: could not install slurm-wlm and munge; the SLURM test will be skipped"; \
+	else echo "note: SLURM/munge missing and not root: the SLURM test will be skipped"; fi
+
 # every bundled patient (thesis models, TopCoW CT and MR label maps, the VMTK carotid surface) through the
 # whole workflow; --keep-going: a patient that fails does not stop the others (the cohort report lists it)
 demo: $(STAMP)
@@ -33,7 +45,7 @@ demo: $(STAMP)
 	for f in results/*/report.html; do case $$f in results/cohort/*) ;; *) echo "  $$PWD/$$f";; esac; done; \
 	echo "Cohort report: $$PWD/results/cohort/report.html"; exit $$status
 
-test: $(STAMP) browser
+test: $(STAMP) browser slurm
 	$(BIN)/python -m pytest -q tests
 
 # the inner loop: unit tests that run no workflow, no VMTK extraction and no solver in a subprocess

@@ -6,6 +6,7 @@ stenosis) and `carotid` (the VMTK carotid surface through the geometry stage; it
 
 from __future__ import annotations
 
+import json
 import re
 import shutil
 import subprocess
@@ -21,9 +22,9 @@ SCENARIOS = {"kang": ["mca_stenosis_00", "mca_stenosis_90"], "carotid": ["baseli
 SOURCES = {"kang": "kang2023_two_daughter", "carotid": "vmtk_carotid_surface"}
 
 
-def snakemake(workdir: Path, *args, timeout: float = 600) -> subprocess.CompletedProcess:
+def snakemake(workdir: Path, *args, timeout: float = 600, env: dict | None = None) -> subprocess.CompletedProcess:
     return subprocess.run([str(SNAKEMAKE), "--snakefile", str(ROOT / "Snakefile"), "--directory", str(workdir),
-                           *args], capture_output=True, text=True, timeout=timeout)
+                           *args], capture_output=True, text=True, timeout=timeout, env=env)
 
 
 def planned_jobs(workdir: Path, *args) -> list[tuple[str, str | None]]:
@@ -41,6 +42,31 @@ def planned_jobs(workdir: Path, *args) -> list[tuple[str, str | None]]:
         w = re.search(r"^\s+wildcards: .*?patient=([^,\s]+)", block, re.MULTILINE)
         jobs.append((m.group(1), w.group(1) if w else None))
     return sorted(jobs, key=lambda j: (j[0], j[1] or ""))
+
+
+# files whose content must not depend on where the jobs ran (no times, dates or host paths in them)
+SAME = ["cohort/summary.csv", "carotid/geometry/network.json", "carotid/geometry/vessels.csv",
+        *(f"{p}/analysis/{f}" for p in SCENARIOS for f in ("metrics.csv", "sweep.csv")),
+        *(f"{p}/cases/{s}.json" for p, sc in SCENARIOS.items() for s in sc),
+        *(f"{p}/sim/{s}/{f}" for p, sc in SCENARIOS.items() for s in sc for f in ("waveforms.csv", "case.json")),
+        *(f"{p}/analysis/{s}/wia.csv" for p, sc in SCENARIOS.items() for s in sc)]
+
+
+def result_files(results: Path) -> list[str]:
+    return sorted(str(p.relative_to(results)) for p in results.rglob("*") if p.is_file())
+
+
+def assert_same_results(workdir: Path, local: Path):
+    """workdir's results/ has the files of the local run's, SAME byte for byte and each summary.json equal
+    but for its wall time."""
+    assert result_files(workdir / "results") == result_files(local / "results")
+    for f in SAME:
+        assert (workdir / "results" / f).read_bytes() == (local / "results" / f).read_bytes(), f
+    for p, sc in SCENARIOS.items():
+        for s in sc:
+            a, b = (json.loads((d / "results" / p / "sim" / s / "summary.json").read_text()) for d in (workdir, local))
+            a.pop("wall_time_s"), b.pop("wall_time_s")
+            assert a == b, f"{p}/{s}"
 
 
 def make_cohort(workdir: Path, patients: dict[str, str | None] | None = None, scenarios=None, extra: str = "") -> Path:

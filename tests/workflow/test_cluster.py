@@ -5,25 +5,13 @@ batch) and the results equal the local run's."""
 
 from __future__ import annotations
 
-import json
 from collections import Counter
 
 import pytest
 
-from .conftest import ROOT, SCENARIOS, SNAKEMAKE, make_cohort, snakemake
+from .conftest import ROOT, SNAKEMAKE, assert_same_results, make_cohort, snakemake
 
 pytestmark = pytest.mark.skipif(not SNAKEMAKE.exists(), reason="snakemake is not installed in this environment")
-
-# files whose content must not depend on where the jobs ran (no times, dates or host paths in them)
-SAME = ["cohort/summary.csv", "carotid/geometry/network.json", "carotid/geometry/vessels.csv",
-        *(f"{p}/analysis/{f}" for p in SCENARIOS for f in ("metrics.csv", "sweep.csv")),
-        *(f"{p}/cases/{s}.json" for p, sc in SCENARIOS.items() for s in sc),
-        *(f"{p}/sim/{s}/{f}" for p, sc in SCENARIOS.items() for s in sc for f in ("waveforms.csv", "case.json")),
-        *(f"{p}/analysis/{s}/wia.csv" for p, sc in SCENARIOS.items() for s in sc)]
-
-
-def _files(results):
-    return sorted(str(p.relative_to(results)) for p in results.rglob("*") if p.is_file())
 
 
 def test_cluster_generic_run_submits_jobs_and_matches_the_local_run(local_run, tmp_path):
@@ -38,11 +26,4 @@ def test_cluster_generic_run_submits_jobs_and_matches_the_local_run(local_run, t
     # per patient one job before the simulations (check, geometry, cases) and one after (analyse, report), one
     # per simulation batch; the cohort summary runs where snakemake runs
     assert submitted == {"prep": 2, "simulate": 2, "post": 2}
-    assert _files(wd / "results") == _files(local / "results")
-    for f in SAME:
-        assert (wd / "results" / f).read_bytes() == (local / "results" / f).read_bytes(), f
-    for p, sc in SCENARIOS.items():
-        for s in sc:
-            a, b = (json.loads((d / "results" / p / "sim" / s / "summary.json").read_text()) for d in (wd, local))
-            a.pop("wall_time_s"), b.pop("wall_time_s")
-            assert a == b, f"{p}/{s}"
+    assert_same_results(wd, local)
