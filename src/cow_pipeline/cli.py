@@ -24,7 +24,8 @@ from .cases import build_cases, load_patient
 from .errors import CowError, InputError
 from .geometry import run_geometry
 from .io.analysis_files import write_analysis
-from .io.network_json import read_network_spec
+from .io.network_json import read_network, read_network_spec
+from .openbf_export import export_openbf
 from .io.atomic import atomic_dir, atomic_write_text
 from .layout import CALIBRATION_FILE, ResultsLayout
 from .new_patient import new_patient
@@ -151,6 +152,24 @@ def cmd_analyse(args) -> Done:
                 "and <scenario>/{wia,wia_series}.csv")
 
 
+def cmd_export_vtk(args) -> Done:
+    network = read_network(Path(args.network)) if args.network else None
+    for d in args.sim_dirs:
+        SimulationResult.read(Path(d), fields=True).write_vtk(Path(d), series=args.series, network=network)
+    what = "network.vtp" + (" and network_series.pvd (+ network_series/)" if args.series else "")
+    return Done(f"wrote {what} in {len(args.sim_dirs)} result folder(s)")
+
+
+def cmd_export_openbf(args) -> Done:
+    case = load_case_any(Path(args.case), patient=Path(args.patient) if args.patient else None,
+                         scenario=args.scenario)
+    model = export_openbf(case, Path(args.out), approximate=args.approximate)
+    inlet = Path(args.out).parent / model.top["inlet_file"]
+    n = len(model.messages())
+    return Done(f"wrote {args.out} ({len(model.vessels)} openBF vessels) and {inlet}"
+                + (f"; {n} approximation(s), listed in its header" if n else "; exact"))
+
+
 def cmd_report(args) -> Done:
     out = build_patient_report(Path(args.patient_results), Path(args.out),
                                patient_dir=Path(args.patient_dir) if args.patient_dir else None)
@@ -170,6 +189,29 @@ def add_status_options(parser: argparse.ArgumentParser) -> None:
                         help="status file to write when the command ends, ok or failed (removed when it starts)")
     parser.add_argument("--status-inputs", nargs="*", default=[], metavar="PATH",
                         help="the job's input files and folders, listed with SHA-256 in the status file")
+
+
+def add_export_commands(sub) -> None:
+    """`export-vtk` and `export-openbf`: a result folder for ParaView and 3D Slicer, a case for openBF."""
+    x = sub.add_parser("export-vtk", help="network.vtp (and the last cycle's time series) of result folders, "
+                                          "for ParaView and 3D Slicer")
+    x.add_argument("sim_dirs", nargs="+", metavar="SIM_DIR", help="result folders sim/<scenario>/")
+    x.add_argument("--series", action="store_true",
+                   help="also network_series.pvd: one .vtp per stored time of the last cycle (network_series/)")
+    x.add_argument("--network", help="network.json for the coordinates (default: results/<patient>/geometry/"
+                                     "network.json beside sim/)")
+    x.set_defaults(func=cmd_export_vtk)
+    o = sub.add_parser("export-openbf", help="write a case as an openBF model (YAML) with its inlet file")
+    o.add_argument("case", help="case .json (results/<patient>/cases/<scenario>.json), openBF .yaml, patient.yaml, "
+                                "or vessel table .csv")
+    o.add_argument("--out", required=True, help="the openBF .yaml to write; the inlet file <stem>_inlet.dat goes "
+                                                "beside it")
+    o.add_argument("--approximate", action="store_true",
+                   help="write the nearest openBF model where openBF cannot express the case exactly, listing each "
+                        "approximation in the file's header (default: stop and name them)")
+    o.add_argument("--patient", help="patient.yaml for a vessel table (default: beside the table)")
+    o.add_argument("--scenario", help="scenario name, for a patient.yaml with several")
+    o.set_defaults(func=cmd_export_openbf)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -232,6 +274,7 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--out", required=True, help="output folder (metrics.csv, sweep.csv, <scenario>/{wia,wia_series}.csv)")
     add_status_options(a)
     a.set_defaults(func=cmd_analyse)
+    add_export_commands(sub)
     r = sub.add_parser("report", help="a patient's self-contained report.html")
     r.add_argument("patient_results", help="results/<patient>/ (with sim/ and, if run, analysis/ and geometry/)")
     r.add_argument("--out", required=True, help="report .html file; figures go to figures/ beside it")

@@ -10,7 +10,7 @@ stage's job removes when it starts (the same patient's outputs of the later stag
         geometry/{network.json, vessels.csv, qc.png}      geometry (segmentation patients only)
         calibration/calibration.json          calibrate (patients with a calibrate: block only)
         cases/<scenario>.json                 cases
-        sim/<scenario>/{waveforms.csv, summary.json, fields.npz, case.json}, sim/batch_<k>.json   simulate
+        sim/<scenario>/{waveforms.csv, summary.json, fields.npz, case.json, network.vtp}, sim/batch_<k>.json   simulate
         analysis/{metrics.csv, sweep.csv, territories.csv, <scenario>/{wia,wia_series}.csv}   analyse
         report.html, figures/*.png            report
         logs/<job>.log, benchmarks/<job>.tsv, status/<job>.json   every job (<job>: the stage, simulate_<k>)
@@ -105,7 +105,8 @@ class ResultsLayout:
         return self.root / "sim"
 
     def scenario_dir(self, scenario: str) -> Path:
-        """sim/<scenario>/: one case's results (waveforms.csv, summary.json, fields.npz, case.json)."""
+        """sim/<scenario>/: one case's results (waveforms.csv, summary.json, fields.npz, case.json,
+        network.vtp)."""
         return self.sim_dir / scenario
 
     def batch_manifest(self, batch) -> Path:

@@ -32,6 +32,7 @@ def test_every_documented_path_is_the_layouts():
         "sim/<scenario>/summary.json": P.scenario_dir("<scenario>") / "summary.json",
         "sim/<scenario>/fields.npz": P.scenario_dir("<scenario>") / "fields.npz",
         "sim/<scenario>/case.json": P.scenario_dir("<scenario>") / "case.json",
+        "sim/<scenario>/network.vtp": P.scenario_dir("<scenario>") / "network.vtp",
         "sim/batch_<k>.json": P.batch_manifest("<k>"),
         "analysis/metrics.csv": P.analysis.metrics_csv, "analysis/sweep.csv": P.analysis.sweep_csv,
         "analysis/territories.csv": P.analysis.territories_csv,

@@ -20,8 +20,8 @@ from .conftest import ROOT, SCENARIOS, SNAKEMAKE, planned_jobs, snakemake
 
 pytestmark = pytest.mark.skipif(not SNAKEMAKE.exists(), reason="snakemake is not installed in this environment")
 
-RESULT_FILES = ("waveforms.csv", "summary.json", "fields.npz", "case.json")
-FIGURES = {"network.png", "positions.png", "wave_intensity.png"}
+RESULT_FILES = ("waveforms.csv", "summary.json", "fields.npz", "case.json", "network.vtp")
+FIGURES = {"network.png", "positions.png", "wave_intensity.png", "network_vtp.png"}
 
 
 def stages(pid):

@@ -23,6 +23,8 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
+
 from ..errors import InputError
 from ..params import check_number
 from .atomic import atomic_write_text
@@ -68,6 +70,18 @@ def network_dict(nodes, vessels, *, source: str = "", warnings=(), patient: str 
         d["frame"] = frame
     validate_network(d, source="network")
     return d
+
+
+def lps_matrix(network: dict | None) -> np.ndarray:
+    """The 3 x 3 matrix taking the network's coordinates to LPS mm: the identity for network.json's LPS,
+    else from its `frame` ({right, anterior, superior} unit vectors in the file's frame, as the geometry
+    stage writes for an SWC tree in its own frame): L = -right, P = -anterior, S = superior."""
+    frame = (network or {}).get("frame")
+    try:
+        m = np.array([[-c for c in frame["right"]], [-c for c in frame["anterior"]], list(frame["superior"])], float)
+    except (TypeError, KeyError, ValueError):
+        return np.eye(3)
+    return m if m.shape == (3, 3) and np.isfinite(m).all() else np.eye(3)
 
 
 def vessels_csv_text(net: dict) -> str:

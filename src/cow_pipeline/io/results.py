@@ -2,8 +2,9 @@
 read back with its checks. The one result class, which calls these, is `cow_pipeline.result.SimulationResult`
 (`write` and `read`); here are the files, in both directions:
 
-Write side: `write_results` writes a result's `waveforms.csv`, `summary.json` (`summary_dict`), `fields.npz`
-and `case.json`, all in one folder that appears complete or not at all.
+Write side: `write_results` writes a result's `waveforms.csv`, `summary.json` (`summary_dict`), `fields.npz`,
+`case.json` and `network.vtp` (io/vtk_network.py, for ParaView and 3D Slicer), all in one folder that appears
+complete or not at all.
 
 Read side: `read_result_folder` checks one folder and returns the result's fields. A missing, truncated or
 inconsistent file is an `InputError` naming the file and what was expected.
@@ -22,6 +23,7 @@ from ..units import MMHG_DYN_CM2
 from .atomic import atomic_dir
 from .case_json import read_case
 from .jsonfile import read_json
+from .vtk_network import VTP_NAME, result_network, write_network_vtp
 
 WAVEFORM_COLUMNS = ("vessel", "x_cm", "t_s", "p_mmHg", "q_ml_s", "a_cm2", "u_cm_s")
 RESULT_FILES = ("waveforms.csv", "summary.json", "fields.npz", "case.json")
@@ -92,9 +94,14 @@ def write_npz(path: Path, arrays: dict) -> None:
                 np.lib.format.write_array(fh, np.asanyarray(value), allow_pickle=False)
 
 
-def write_results(out_dir: Path, result, summary: dict) -> None:
-    """Write the whole result folder (`summary`: summary_dict's); it appears complete or not at all."""
+def write_results(out_dir: Path, result, summary: dict, statistics, network: dict | None = None) -> None:
+    """Write the whole result folder (`summary`: summary_dict's; `statistics`: the midpoint rule's function,
+    analysis/metrics.midpoint_statistics, for network.vtp's points); it appears complete or not at all.
+    `network`: the patient's network.json dict for network.vtp's coordinates; None: the one of the
+    results folder results/<patient>/ when `out_dir` is its sim/<scenario>/ (io/patient_network.py),
+    else the case's node positions, else a schematic layout (io/vtk_network.py)."""
     out_dir = Path(out_dir)
+    network = network if network is not None else result_network(out_dir)
     # probe series stay float64: at dt = 1.6e-5 s a step changes the pressure by ~4e-6 of its value, and
     # float32 rounding (6e-8 relative) would put 2 % noise on dP and 0.2 % on wave-intensity peaks
     with atomic_dir(out_dir) as tmp:
@@ -114,6 +121,7 @@ def write_results(out_dir: Path, result, summary: dict) -> None:
             fields = {FIELD_ARRAYS[k]: getattr(result, k).astype(np.float32) for k in FIELD_ARRAYS}
         write_npz(tmp / "fields.npz", {**arrays, **fields})
         (tmp / "case.json").write_text(json.dumps(result.case.to_dict(), indent=1))
+        write_network_vtp(tmp / VTP_NAME, result, network, statistics, atomic=False)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -6,6 +6,9 @@ writes one PNG and returns its path. Axes carry units; legends name the scenario
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -43,6 +46,28 @@ def _save(fig, path: Path) -> Path:
         fig.savefig(tmp, dpi=DPI, format="png")
     plt.close(fig)
     return path
+
+
+#: the render process of network_render (a script run by its path: it imports no module of the package)
+NETWORK_RENDER_SCRIPT = Path(__file__).with_name("network_render.py")
+
+
+def network_render(vtp_path: Path, path: Path, *, timeout_s: float = 120.0) -> tuple[Path | None, str]:
+    """A rendered view of a result folder's network.vtp (io/vtk_network.py), coloured by mean pressure:
+    pyvista off-screen through EGL in its own process (report/network_render.py), so that a graphics
+    driver failure cannot take the report down. Returns (path, '') or (None, the reason it failed)."""
+    path = Path(path)
+    env = dict(os.environ, PYVISTA_OFF_SCREEN="true", VTK_DEFAULT_OPENGL_WINDOW="vtkEGLRenderWindow")
+    try:
+        with atomic_path(path) as tmp:  # a failed render leaves no file (the error undoes the rename)
+            cmd = [sys.executable, str(NETWORK_RENDER_SCRIPT), str(vtp_path), str(tmp)]
+            p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s, env=env)
+            if p.returncode != 0 or not tmp.stat().st_size:
+                tail = (p.stderr or p.stdout).strip().splitlines()[-1:] or [f"exit status {p.returncode}"]
+                raise RuntimeError(tail[0][:200])
+    except (subprocess.TimeoutExpired, OSError, RuntimeError) as e:
+        return None, f"the network render failed ({type(e).__name__}: {e})"
+    return path, ""
 
 
 def _store_stride(rec) -> int:

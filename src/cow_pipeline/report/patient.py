@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import os
+import logging
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -31,12 +32,15 @@ from ..io.analysis_files import read_metrics
 from ..io.atomic import atomic_dir, atomic_write_text
 from ..io.jsonfile import read_json
 from ..io.patient_network import network_file, read_patient_network
+from ..io.vtk_network import VTP_NAME
 from ..layout import ResultsLayout
 from ..patient_folder import plan_patient
 from ..result import SimulationResult
 from . import figures
 from .html import data_uri, render, table_html
 from .selection import VesselSelection, merged_polylines, node_points, select_vessels, vessel_polylines
+
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -128,6 +132,22 @@ def _impedance_nodes(case, sel: VesselSelection) -> set:
     return {n for _, n in ends[:MAX_IMPEDANCE_OUTLETS]}
 
 
+def _network_vtp_figure(control, fig_dir: Path) -> list[Figure]:
+    """The control scenario's network.vtp rendered (report/figures.network_render), or nothing where the
+    folder has none (results from before it) or the render failed (logged)."""
+    vtp = control.sim_dir / VTP_NAME if control.sim_dir is not None else None
+    if vtp is None or not vtp.is_file():
+        return []
+    png, why = figures.network_render(vtp, fig_dir / "network_vtp.png")
+    if png is None:
+        log.warning("%s: %s", vtp, why)
+        return []
+    return [Figure("network_vtp", "Network for ParaView and 3D Slicer",
+                   f"sim/{control.scenario}/{VTP_NAME} as ParaView or 3D Slicer opens it (rendered off-screen with "
+                   "pyvista): tubes of the vessels' radius coloured by the mean pressure over the last cycle at every "
+                   "grid node and probe; `cow-pipeline export-vtk --series` adds the last cycle's time series.", png)]
+
+
 def make_figures(patient_results: Path, records, metrics, wia_series: dict, fig_dir: Path,
                  plan: ReportPlan) -> list[Figure]:
     control = records[0]
@@ -170,6 +190,7 @@ def make_figures(patient_results: Path, records, metrics, wia_series: dict, fig_
                                 title=f"{control.case.name.split('/')[0]}: vessel network, "
                                       f"{len(case.network.vessels)} vessels"),
             tuple(plan.lines)))
+    out.extend(_network_vtp_figure(control, fig_dir))
     if plan.lines is None or sel.is_whole:
         out.append(Figure("schematic", "Vessel network" if plan.lines is None else "Vessel graph",
                           "Vessels with their length and mean radius; inlets green, outlets purple with their boundary "

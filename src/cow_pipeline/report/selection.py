@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..anatomy import TOPCOW_LABELS
+from ..io.network_json import lps_matrix
 
 MAX_SHOWN = 24
 N_LARGEST = 8
@@ -105,18 +106,6 @@ def select_vessels(case, *, max_shown: int = MAX_SHOWN, n_largest: int = N_LARGE
     shown = tuple(sorted(chosen, key=order.get))
     return VesselSelection(shown=shown, named=tuple(n for n in shown if n in set(firsts)),
                            summarised=tuple(v.name for v in vessels if v.name not in set(shown)))
-
-
-def lps_matrix(network: dict | None) -> np.ndarray:
-    """The 3 x 3 matrix taking the network's coordinates to LPS mm: the identity for network.json's LPS,
-    else from its `frame` ({right, anterior, superior} unit vectors in the file's frame, as the geometry
-    stage writes for an SWC tree in its own frame): L = -right, P = -anterior, S = superior."""
-    frame = (network or {}).get("frame")
-    try:
-        m = np.array([[-c for c in frame["right"]], [-c for c in frame["anterior"]], list(frame["superior"])], float)
-    except (TypeError, KeyError, ValueError):
-        return np.eye(3)
-    return m if m.shape == (3, 3) and np.isfinite(m).all() else np.eye(3)
 
 
 def node_points(network: dict | None) -> dict[str, np.ndarray]:
