@@ -200,9 +200,9 @@ def test_kernel_recursion_applies_the_tree_impedance_to_a_periodic_flow():
     code = outlet.code
     p = np.empty(n)
     for i in range(n):
-        R1, alpha, beta = _impedance_affine(0, code, bpar, bstate, dt)
+        R1, alpha, beta = _impedance_affine(0, code, bpar, bstate, dt, True)
         p[i] = alpha + (beta + R1) * x[i + 1]  # the pressure at t_{i+1}
-        _advance_impedance(0, bpar, bstate, dt, x[i + 1])
+        _advance_impedance(0, bpar, bstate, dt, x[i + 1], True)
     P = np.fft.rfft(np.roll(p, 1))[:33] / n  # p at t_0 .. t_{n-1}
     P[1:] *= 2.0
     Z = outlet.exact_impedance(omegas, ctx)

@@ -74,6 +74,10 @@ class _Prescribed:
     def pack(self, ctx):
         return np.zeros(0)
 
+    def pair_terms(self, ctx):
+        """No complex-conjugate pairs (`_ImpedanceOutlet.pair_terms`)."""
+        return (), ()
+
     def n_state(self, ctx) -> int:
         return 0
 

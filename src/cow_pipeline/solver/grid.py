@@ -250,6 +250,9 @@ class Grid:
         for k, r in enumerate(rows):
             self.bpar[k, :len(r)] = r
         self.n_bstate = max([b.n_state(self.boundary_ctx) for b in self.boundaries] + [1])
+        # whether any outlet has complex-conjugate pairs (a structured tree): the kernel is compiled without
+        # the pairs' code where none has (solver/kernels.py, `BoundaryArrays.pairs`)
+        self.has_pair_terms = any(len(b.pair_terms(self.boundary_ctx)[0]) > 0 for b in self.boundaries)
 
     def _build_probes(self) -> None:
         self.probes = self._make_probes(self.case.solver.probe_spacing_cm)

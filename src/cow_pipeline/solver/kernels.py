@@ -39,7 +39,12 @@ OK, BAD_AREA, CFL_VIOLATION, JUNCTION_NEWTON, BOUNDARY_NEWTON = 0, 1, 2, 3, 4
 GridArrays = namedtuple("GridArrays", "rho off nn dx seg_law seg_p0 krc krs invA0 f c0 a0r fr bco sqA0 t1 t2 invA0h "
                                       "bcoh sqA0h t1h t2h")
 JunctionArrays = namedtuple("JunctionArrays", "total_pressure jptr jend loss_a loss_b loss_c")
-BoundaryArrays = namedtuple("BoundaryArrays", "bend bcode bpar bwave")
+# pairs: None when no outlet has complex-conjugate pairs, else True. A None is a type of its own to numba,
+# which compiles the boundary pass for it without the pairs' code (`if pairs is not None` is pruned at
+# compile time): compiled in, that code made the boundary pass of every Windkessel network 40 % slower,
+# through the reference counting of the arrays it reads (the thesis model 22.3 -> 26.7 ns per cell update;
+# docs/structure.md).
+BoundaryArrays = namedtuple("BoundaryArrays", "bend bcode bpar bwave pairs")
 StateArrays = namedtuple("StateArrays", "A Q An Qn xprev bstate")
 Recording = namedtuple("Recording", "probe_i probe_w probe_every_step store_t probe_A probe_Q field_A field_Q "
                                     "store_fields bqsum bpsum")
@@ -363,12 +368,12 @@ def couple_junctions(An, Qn, A, Q, ends, junctions, xprev, ctl, step, jbuf, sub)
 # ---- boundaries -----------------------------------------------------------------------------------
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _impedance_affine(b, code, bpar, bstate, dt):
+def _impedance_affine(b, code, bpar, bstate, dt, pairs):
     """An outlet's pressure as affine in its outflow x over the step, p = alpha + (beta + R1) x: for
     CODE_IMPEDANCE p = p_out + R_inf x + sum_m y_m + 2 Re sum_j y'_j with tau_m y_m' = R_m x - y_m
     (trapezoidal) and the same for the complex pairs (`_pair_affine`); bpar row: R_inf, p_out, the number
-    of real terms M, their (R_m, tau_m), then the pairs (physics/boundary.py, `_ImpedanceOutlet`); zeros
-    for a prescribed flow."""
+    of real terms M, their (R_m, tau_m), then the pairs (physics/boundary.py, `_ImpedanceOutlet`), read
+    unless `pairs` is None (`BoundaryArrays`); zeros for a prescribed flow."""
     if code != CODE_IMPEDANCE:
         return 0.0, 0.0, 0.0
     R1 = bpar[b, 0]
@@ -381,7 +386,8 @@ def _impedance_affine(b, code, bpar, bstate, dt):
         k = dt / (2.0 * bpar[b, 4 + 2 * m])
         alpha += ((1.0 - k) * bstate[b, 1 + m] + k * Rm * xp) / (1.0 + k)
         beta += k * Rm / (1.0 + k)
-    alpha, beta = _pair_affine(b, n_real, bpar, bstate, dt, xp, alpha, beta)
+    if pairs is not None:
+        alpha, beta = _pair_affine(b, n_real, bpar, bstate, dt, xp, alpha, beta)
     return R1, alpha, beta
 
 
@@ -408,11 +414,11 @@ def _pair_affine(b, n_real, bpar, bstate, dt, xp, alpha, beta):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _boundary_newton(b, e, ib, s, sg, W, wave, A0_guess, ends, junctions, boundaries, xprev, bstate, ctl, dt):
+def _boundary_newton(b, e, ib, s, sg, W, wave, A0_guess, ends, junctions, boundaries, xprev, bstate, ctl, dt, pairs):
     """Scalar Newton on the end area of boundary b (prescribed flow or impedance outlet), from A0_guess.
     Returns (area, converged, last residual)."""
     code = boundaries.bcode[b]
-    R1, alpha, beta = _impedance_affine(b, code, boundaries.bpar, bstate, dt)
+    R1, alpha, beta = _impedance_affine(b, code, boundaries.bpar, bstate, dt, pairs)
     Ab = A0_guess
     res = 0.0
     for it in range(ctl.maxit):
@@ -437,16 +443,16 @@ def _boundary_newton(b, e, ib, s, sg, W, wave, A0_guess, ends, junctions, bounda
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _advance_impedance(b, bpar, bstate, dt, x):
+def _advance_impedance(b, bpar, bstate, dt, x, pairs):
     """An impedance outlet's relaxation terms y_m, then its pairs' y'_j, over the step with the accepted
-    outflow x (trapezoidal)."""
+    outflow x (trapezoidal); the pairs unless `pairs` is None."""
     xp = bstate[b, 0]
     n_real = int(bpar[b, 2])
     for m in range(n_real):
         Rm = bpar[b, 3 + 2 * m]
         k = dt / (2.0 * bpar[b, 4 + 2 * m])
         bstate[b, 1 + m] = ((1.0 - k) * bstate[b, 1 + m] + k * Rm * (xp + x)) / (1.0 + k)
-    for j in range(int(bpar[b, 3 + 2 * n_real])):
+    for j in range(int(bpar[b, 3 + 2 * n_real]) if pairs is not None else 0):
         Rj, tauj = _pair_term(b, n_real, j, bpar)
         k = dt / (2.0 * tauj)
         i = 1 + n_real + 2 * j
@@ -457,12 +463,13 @@ def _advance_impedance(b, bpar, bstate, dt, x):
 
 
 @njit(cache=True, error_model="numpy")
-def boundary_update(An, Qn, A, Q, ends, junctions, boundaries, xprev, bstate, ctl, step, bqsum, bpsum, sub):
+def boundary_update(An, Qn, A, Q, ends, junctions, boundaries, xprev, bstate, ctl, step, bqsum, bpsum, sub, pairs):
     """Every boundary end of the pass `sub`: prescribed flow, prescribed pressure, or an impedance outlet
     (Windkessel, resistance, structured tree: physics/boundary.py) whose relaxation terms are advanced
     implicitly, over sub.dt_fast (the step, or in the substep pass, for the ends of substepped segments,
     the substep). There a prescribed waveform is interpolated to t^n + theta dt_step and the cycle sums
-    (bqsum, bpsum) take a 1/m share of each substep."""
+    (bqsum, bpsum) take a 1/m share of each substep. `pairs`: `BoundaryArrays.pairs`, an argument of its
+    own so that numba compiles this function without the pairs' code when it is None."""
     dt = sub.dt_fast
     bwave = boundaries.bwave
     for b in range(boundaries.bend.shape[0]):
@@ -483,7 +490,7 @@ def boundary_update(An, Qn, A, Q, ends, junctions, boundaries, xprev, bstate, ct
                 return
         else:
             Ab, converged, res = _boundary_newton(b, e, ib, s, sg, W, wave, A[ib], ends, junctions, boundaries, xprev,
-                                                  bstate, ctl, dt)
+                                                  bstate, ctl, dt, pairs)
             if not converged:
                 _fail(ctl, BOUNDARY_NEWTON, b, step, res)
                 return
@@ -493,7 +500,7 @@ def boundary_update(An, Qn, A, Q, ends, junctions, boundaries, xprev, bstate, ct
         Qn[ib] = q
         x = sg * q
         if code == CODE_IMPEDANCE:
-            _advance_impedance(b, boundaries.bpar, bstate, dt, x)
+            _advance_impedance(b, boundaries.bpar, bstate, dt, x, pairs)
         xprev[e] = x
         bqsum[b] += x * sub.weight
         bpsum[b] += p * sub.weight
@@ -615,7 +622,7 @@ def _ends_pass(An, Qn, A, Q, ends, junctions, boundaries, state, rec, ctl, step,
     couple_junctions(An, Qn, A, Q, ends, junctions, state.xprev, ctl, step, jbuf, sub)
     if ctl.status[0] == OK:
         boundary_update(An, Qn, A, Q, ends, junctions, boundaries, state.xprev, state.bstate, ctl, step, rec.bqsum,
-                        rec.bpsum, sub)
+                        rec.bpsum, sub, boundaries.pairs)
     return ctl.status[0] == OK
 
 

@@ -153,7 +153,7 @@ class Simulation:
         grid = GridArrays(g.rho, g.off, g.nn, g.dx, g.seg_law, g.seg_p0, g.krc, g.krs, g.invA0, g.f, g.c0,
                                   g.a0r, g.fr, g.bco, g.sqA0, g.t1, g.t2, g.invA0h, g.bcoh, g.sqA0h, g.t1h, g.t2h)
         junctions = JunctionArrays(s.junction_pressure == "total", g.jptr, g.jend, g.loss_a, g.loss_b, g.loss_c)
-        boundaries = BoundaryArrays(g.bend, g.bcode, g.bpar, self.bwave)
+        boundaries = BoundaryArrays(g.bend, g.bcode, g.bpar, self.bwave, True if g.has_pair_terms else None)
         return KernelInputs(grid, junctions, boundaries, state, rec, ctl, self.substep_arrays)
 
     def _probe_pressure(self, probe_A: np.ndarray) -> np.ndarray:
