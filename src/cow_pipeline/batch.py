@@ -26,6 +26,7 @@ from . import provenance
 from .case_files import load_case_any
 from .errors import CowError, InputError, NumericalError
 from .io.atomic import atomic_write_text
+from .io.vtk_network import SERIES_EVERY
 from .solver import prepare
 
 MANIFEST_FORMAT = "cow_pipeline.batch/1"
@@ -66,12 +67,14 @@ def result_line(case, result, out_dir) -> str:
             f"mass balance {result.mass_balance_error:.2g}, {result.wall_time_s:.2f} s; wrote {out_dir}")
 
 
-def run_case(case, out_dir: Path, *, store_fields: bool = True, prepared=None, indent: str = "  "):
-    """Run one case (reusing `prepared`, a Simulation of the same physics, if given) and write its folder."""
+def run_case(case, out_dir: Path, *, store_fields: bool = True, series_every: int = SERIES_EVERY, prepared=None,
+             indent: str = "  "):
+    """Run one case (reusing `prepared`, a Simulation of the same physics, if given) and write its folder
+    (`series_every`: result.SimulationResult.write's)."""
     sim = prepared if prepared is not None else prepare(case)
     sim.case = case  # same physics (physics_key); only the name and metadata differ
     result = sim.run(store_fields=store_fields, on_cycle=progress_printer(case, indent=indent))
-    result.write(Path(out_dir))
+    result.write(Path(out_dir), series_every=series_every)
     return sim, result
 
 
@@ -92,7 +95,7 @@ def _remove_previous(out_root: Path, name: str) -> None:
 
 
 def simulate_batch(case_paths, out_root: Path, *, manifest: Path | None = None, store_fields: bool = True,
-                   cycles: int | None = None) -> dict:
+                   series_every: int = SERIES_EVERY, cycles: int | None = None) -> dict:
     """Run every case; return the manifest dict. Raises InputError before writing anything if a case is
     bad input, NumericalError after the others ran if some cases failed (InputError if every failure was
     bad input); that error's `cases` attribute holds the manifest's rows (the status file lists them)."""
@@ -119,7 +122,8 @@ def simulate_batch(case_paths, out_root: Path, *, manifest: Path | None = None, 
         reuse = key in prepared
         say(f"case {k}/{len(cases)} {case.name}: {'reusing the prepared grid' if reuse else 'preparing the grid'}")
         try:
-            sim, result = run_case(case, out_dir, store_fields=store_fields, prepared=prepared.get(key))
+            sim, result = run_case(case, out_dir, store_fields=store_fields, series_every=series_every,
+                                   prepared=prepared.get(key))
         except CowError as e:
             kind = "bad input" if isinstance(e, InputError) else "numerical failure"
             say(f"case {k}/{len(cases)} {case.name}: FAILED: {kind}: {e}")

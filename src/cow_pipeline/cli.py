@@ -25,6 +25,7 @@ from .errors import CowError, InputError
 from .geometry import run_geometry
 from .io.analysis_files import write_analysis
 from .io.network_json import read_network, read_network_spec
+from .io.vtk_network import SERIES_EVERY
 from .openbf_export import export_openbf
 from .io.atomic import atomic_dir, atomic_write_text
 from .layout import CALIBRATION_FILE, ResultsLayout
@@ -55,7 +56,8 @@ def cmd_simulate(args) -> Done:
     case = load_case_any(Path(args.case), patient=Path(args.patient) if args.patient else None,
                          scenario=args.scenario)
     case = with_cycles(case, args.cycles)
-    _, result = run_case(case, Path(args.out), store_fields=not args.no_fields, indent="")
+    _, result = run_case(case, Path(args.out), store_fields=not args.no_fields, series_every=args.series_every,
+                         indent="")
     line = result_line(case, result, args.out)
     print(line, flush=True)
     if not result.converged:
@@ -68,6 +70,7 @@ def cmd_simulate(args) -> Done:
 def cmd_simulate_batch(args) -> Done:
     record = simulate_batch([Path(c) for c in args.cases], Path(args.out_root),
                             manifest=Path(args.manifest) if args.manifest else None, store_fields=not args.no_fields,
+                            series_every=args.series_every,
                             cycles=args.cycles)
     n = len(record["cases"])
     return Done("", reason=f"batch done: {n} of {n} case(s) ran, 0 failed"
@@ -155,8 +158,9 @@ def cmd_analyse(args) -> Done:
 def cmd_export_vtk(args) -> Done:
     network = read_network(Path(args.network)) if args.network else None
     for d in args.sim_dirs:
-        SimulationResult.read(Path(d), fields=True).write_vtk(Path(d), series=args.series, network=network)
-    what = "network.vtp" + (" and network_series.pvd (+ network_series/)" if args.series else "")
+        SimulationResult.read(Path(d), fields=True).write_vtk(Path(d), series_every=args.series_every,
+                                                              network=network)
+    what = "network.vtp" + (" and network_series.pvd (+ network_series/)" if args.series_every else "")
     return Done(f"wrote {what} in {len(args.sim_dirs)} result folder(s)")
 
 
@@ -191,13 +195,30 @@ def add_status_options(parser: argparse.ArgumentParser) -> None:
                         help="the job's input files and folders, listed with SHA-256 in the status file")
 
 
+def series_every(text: str) -> int:
+    """--series-every's value: an integer >= 0."""
+    try:
+        k = int(text)
+    except ValueError:
+        k = -1
+    if k < 0:
+        raise argparse.ArgumentTypeError(f"{text!r}: accepted: an integer >= 0 (0 = no time series)")
+    return k
+
+
+def add_series_option(parser: argparse.ArgumentParser) -> None:
+    """--series-every of the commands that write result folders (io/vtk_network.py's SERIES_EVERY)."""
+    parser.add_argument("--series-every", type=series_every, default=SERIES_EVERY, metavar="K",
+                        help="network_series.pvd (+ network_series/): the last cycle for ParaView, a .vtp every K "
+                             f"stored times (default {SERIES_EVERY}: every stored time; 0: no time series)")
+
+
 def add_export_commands(sub) -> None:
     """`export-vtk` and `export-openbf`: a result folder for ParaView and 3D Slicer, a case for openBF."""
     x = sub.add_parser("export-vtk", help="network.vtp (and the last cycle's time series) of result folders, "
                                           "for ParaView and 3D Slicer")
     x.add_argument("sim_dirs", nargs="+", metavar="SIM_DIR", help="result folders sim/<scenario>/")
-    x.add_argument("--series", action="store_true",
-                   help="also network_series.pvd: one .vtp per stored time of the last cycle (network_series/)")
+    add_series_option(x)
     x.add_argument("--network", help="network.json for the coordinates (default: results/<patient>/geometry/"
                                      "network.json beside sim/)")
     x.set_defaults(func=cmd_export_vtk)
@@ -224,6 +245,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--scenario", help="scenario name, for a patient.yaml with several")
     s.add_argument("--cycles", type=int, help="override the maximum number of cycles")
     s.add_argument("--no-fields", action="store_true", help="do not store full fields in fields.npz")
+    add_series_option(s)
     s.set_defaults(func=cmd_simulate)
     b = sub.add_parser("simulate-batch", help="run many cases in one process (one result folder each)")
     b.add_argument("cases", nargs="+", metavar="CASE", help="case .json files (or openBF .yaml)")
@@ -232,6 +254,7 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--manifest", help="write this JSON list of the cases run, last, only if every case succeeded")
     b.add_argument("--cycles", type=int, help="override the maximum number of cycles")
     b.add_argument("--no-fields", action="store_true", help="do not store full fields in fields.npz")
+    add_series_option(b)
     add_status_options(b)
     b.set_defaults(func=cmd_simulate_batch)
     k = sub.add_parser("check", help="check a patient folder; write its provenance record")

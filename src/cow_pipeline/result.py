@@ -22,7 +22,7 @@ import numpy as np
 from .analysis.metrics import midpoint_statistics
 from .case import Case
 from .io.results import read_result_folder, summary_dict, write_results
-from .io.vtk_network import VTP_NAME, result_network, write_network_vtp, write_series
+from .io.vtk_network import SERIES_EVERY, VTP_NAME, result_network, write_network_vtp, write_series
 
 
 def nearest_probe(probe_vessel, probe_x_cm, vessel: str, x_cm: float) -> int:
@@ -120,21 +120,23 @@ class SimulationResult:
                              "x_cm": float(self.probe_x_cm[k])}
         return summary_dict(self, vessels)
 
-    def write(self, out_dir, *, network: dict | None = None) -> None:
+    def write(self, out_dir, *, network: dict | None = None, series_every: int = SERIES_EVERY) -> None:
         """Write the result folder `out_dir` (waveforms.csv, summary.json, fields.npz, case.json,
-        network.vtp); it appears complete or not at all. `network`: the patient's network.json dict for
-        network.vtp's coordinates (default: the results folder's, io/vtk_network.result_network)."""
-        write_results(Path(out_dir), self, self.summary(), midpoint_statistics, network)
+        network.vtp and, unless `series_every` is 0, the time series network_series.pvd with a frame every
+        `series_every` stored times); it appears complete or not at all. `network`: the patient's
+        network.json dict for network.vtp's coordinates (default: the results folder's,
+        io/vtk_network.result_network)."""
+        write_results(Path(out_dir), self, self.summary(), midpoint_statistics, network, series_every=series_every)
 
-    def write_vtk(self, out_dir, *, series: bool = False, network: dict | None = None) -> None:
-        """(Re)write network.vtp in `out_dir` and, with `series`, the last cycle's time series
-        network_series.pvd (+ network_series/), from the stored fields where the result has them, else
-        from the probes (io/vtk_network.py). Each file appears whole."""
+    def write_vtk(self, out_dir, *, series_every: int = SERIES_EVERY, network: dict | None = None) -> None:
+        """(Re)write network.vtp in `out_dir` and, unless `series_every` is 0, the last cycle's time series
+        network_series.pvd (+ network_series/, replacing an earlier one), from the stored fields where the
+        result has them, else from the probes (io/vtk_network.py). Each file appears whole."""
         out_dir = Path(out_dir)
         network = network if network is not None else result_network(out_dir)
         write_network_vtp(out_dir / VTP_NAME, self, network, midpoint_statistics)
-        if series:
-            write_series(out_dir, self, network, midpoint_statistics)
+        if series_every:
+            write_series(out_dir, self, network, midpoint_statistics, every=series_every)
 
     @classmethod
     def read(cls, sim_dir, *, fields: bool = False) -> "SimulationResult":

@@ -47,6 +47,7 @@ def test_batch_runs_every_case_in_one_process_and_writes_the_manifest_last(tmp_p
     assert sorted(p.name for p in out.iterdir()) == ["a", "b", "batch_1.json", "c"]
     for name in "abc":
         assert sorted(p.name for p in (out / name).iterdir()) == ["case.json", "fields.npz", "network.vtp",
+                                                                  "network_series", "network_series.pvd",
                                                                   "summary.json", "waveforms.csv"]
     manifest = json.loads((out / "batch_1.json").read_text())
     assert [c["name"] for c in manifest["cases"]] == ["a", "b", "c"]

@@ -20,7 +20,9 @@ from cow_pipeline.cases import build_cases
 from cow_pipeline.cli import main
 from cow_pipeline.io.network_json import network_dict
 from cow_pipeline.io.openbf import load_openbf
-from cow_pipeline.io.vtk_network import SERIES_DIR, SERIES_NAME, VTP_NAME, schematic_layout
+from cow_pipeline.analysis.metrics import midpoint_statistics
+from cow_pipeline.io.vtk_network import (SERIES_DIR, SERIES_NAME, VTP_NAME, frame_name, network_polydata, point_samples,
+                                        schematic_layout, series_frame_arrays, series_polydata, write_frame_vtp)
 from cow_pipeline.report.figures import network_render
 from cow_pipeline.result import SimulationResult
 from cow_pipeline.solver import simulate
@@ -101,7 +103,7 @@ def test_without_fields_the_points_are_the_probes(tmp_path):
 
 
 def test_the_time_series_has_every_stored_time(tmp_path):
-    synthetic_result().write_vtk(tmp_path, series=True, network=NETWORK)
+    synthetic_result().write_vtk(tmp_path, network=NETWORK)  # the default: a frame at every stored time
     reader = pv.get_reader(tmp_path / SERIES_NAME)
     np.testing.assert_allclose(reader.time_values, T, atol=1e-12)
     assert len(list((tmp_path / SERIES_DIR).iterdir())) == len(T)
@@ -110,6 +112,40 @@ def test_the_time_series_has_every_stored_time(tmp_path):
     np.testing.assert_allclose(block.point_data["p_mmHg"], 90.0 + X_ALL, rtol=1e-6)  # float32
     np.testing.assert_allclose(block.point_data["q_ml_s"], 5.0 + 2.0 * np.cos(0.5 * np.pi), rtol=1e-6)
     assert block.n_points == len(X_ALL)
+
+
+def test_every_frame_is_the_file_vtk_writes_for_it(tmp_path):
+    """The series writes VTK's file for the first frame and patches the per-time arrays' bytes into it for
+    the others (io/vtk_network._write_series_files): each frame must be byte for byte what VTK's own
+    writer makes of that frame's data."""
+    result = synthetic_result()
+    result.write_vtk(tmp_path, network=NETWORK)
+    samples = point_samples(result, midpoint_statistics)
+    arrays = series_frame_arrays(samples)
+    for k in (0, 1, 25, 57, 99):
+        # a new polydata each time: a written array keeps its range among its information keys, and VTK
+        # writes those the next time
+        base, _ = network_polydata(result.case, samples, NETWORK)
+        vtk_own = write_frame_vtp(series_polydata(base, {n: a[:, k] for n, a in arrays.items()}), tmp_path / "own.vtp")
+        assert (tmp_path / SERIES_DIR / frame_name(k)).read_bytes() == vtk_own, k
+
+
+def test_every_kth_stored_time_and_no_series(tmp_path):
+    """--series-every 10: the frames at t = 0, 0.1, ..., 0.9 s; at t = 0.3 s p = 80 + x + 10 sin(0.6 pi);
+    --series-every 0: network.vtp only. A negative K is bad input (exit status 2, argparse's message)."""
+    out = tmp_path / "sim" / "tube"
+    synthetic_result().write(out, series_every=0)
+    assert (out / VTP_NAME).exists() and not (out / SERIES_NAME).exists() and not (out / SERIES_DIR).exists()
+    assert main(["export-vtk", str(out), "--series-every", "10"]) == 0
+    reader = pv.get_reader(out / SERIES_NAME)
+    np.testing.assert_allclose(reader.time_values, T[::10], atol=1e-12)
+    assert len(list((out / SERIES_DIR).iterdir())) == 10
+    reader.set_active_time_value(reader.time_values[3])
+    block = reader.read()[0]
+    np.testing.assert_allclose(block.point_data["p_mmHg"], 80.0 + X_ALL + 10.0 * np.sin(0.6 * np.pi), rtol=1e-6)
+    with pytest.raises(SystemExit) as bad:
+        main(["export-vtk", str(out), "--series-every", "-1"])
+    assert bad.value.code == 2
 
 
 def test_the_schematic_layout_puts_each_node_at_its_path_length_from_the_inlet():
@@ -156,8 +192,7 @@ def test_a_simulation_writes_network_vtp_that_agrees_with_its_summary_and_wavefo
         grid = m.point_data["is_probe"][ids] == 0
         near = np.interp(x[grid], x[~grid], m.point_data["p_mean_mmHg"][ids][~grid])
         assert np.max(np.abs(m.point_data["p_mean_mmHg"][ids][grid] - near)) < 0.05 * pulse, v.name
-    assert main(["export-vtk", str(out), "--series"]) == 0
-    reader = pv.get_reader(out / SERIES_NAME)
+    reader = pv.get_reader(out / SERIES_NAME)  # written by result.write, a frame at every stored time
     assert len(reader.time_values) == len(result.field_t_s)
     for k_t in (0, len(result.field_t_s) // 3):  # every probe's row of waveforms.csv at two times
         reader.set_active_time_value(reader.time_values[k_t])
@@ -197,7 +232,7 @@ def test_a_failed_render_leaves_no_file(tmp_path):
 
 def test_export_vtk_rewrites_a_result_folder_with_its_series(tmp_path):
     out = tmp_path / "sim" / "tube"
-    synthetic_result().write(out)  # no results/<patient>/geometry/network.json: the schematic layout
+    synthetic_result().write(out, series_every=0)  # no results/<patient>/geometry/network.json: schematic
     m = pv.read(out / VTP_NAME)
     assert m.field_data["layout"][0].startswith("schematic") and not (out / SERIES_NAME).exists()
     net = tmp_path / "network.json"  # the tube as network.json writes it (io/network_json.network_dict)
@@ -205,7 +240,7 @@ def test_export_vtk_rewrites_a_result_folder_with_its_series(tmp_path):
                   taper_k_per_cm=0.0182321557, source="test")
     nodes = [dict(n, kind=k) for n, k in zip(NETWORK["nodes"], ("inlet", "outlet"))]
     net.write_text(json.dumps(network_dict(nodes, [vessel], source="test")))
-    assert main(["export-vtk", str(out), "--series", "--network", str(net)]) == 0
+    assert main(["export-vtk", str(out), "--network", str(net)]) == 0
     m = pv.read(out / VTP_NAME)
     assert m.field_data["layout"][0].startswith("centerlines")
     np.testing.assert_allclose(m.points[-1], [60, 40, 0], atol=1e-12)

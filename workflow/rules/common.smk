@@ -44,6 +44,8 @@ COHORT = CohortLayout(RESULTS)
 PATTERN = ResultsLayout.of(RESULTS, "{patient}")
 CASES_PER_JOB = int(config.get("cases_per_job", 10))
 FIELDS_ARG = "" if config.get("store_fields", True) else "--no-fields"
+# unset: the command's own default (io/vtk_network.py SERIES_EVERY, the one home of that number)
+SERIES_ARG = "" if config.get("vtk_series_every") is None else f"--series-every {int(config['vtk_series_every'])}"
 
 
 # results/cohort/ belongs to the cohort rule: a patient is never called "cohort"

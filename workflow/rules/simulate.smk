@@ -1,5 +1,6 @@
 # simulate: up to cases_per_job cases of a patient in one process (`cow-pipeline simulate-batch`) ->
-# sim/<scenario>/{waveforms.csv, summary.json, fields.npz, case.json} for each, then sim/batch_<k>.json.
+# sim/<scenario>/{waveforms.csv, summary.json, fields.npz, case.json, network.vtp, network_series.pvd +
+# network_series/} for each, then sim/batch_<k>.json.
 # The manifest is the job's output and is written last, only when every case of the batch ran: a killed
 # or failed batch leaves no output, and the next run redoes it. The log shows each cycle's change and one
 # line per case; status/simulate_<k>.json lists each case's outcome.
@@ -29,6 +30,7 @@ rule simulate:
         ),
         out=lambda wc: path_str(layout(wc.patient).sim_dir),
         fields=FIELDS_ARG,
+        series=SERIES_ARG,
     shell:
-        "rm -rf {params.later} && {params.cow} simulate-batch {params.cases} --out-root {params.out} {params.fields} "
+        "rm -rf {params.later} && {params.cow} simulate-batch {params.cases} --out-root {params.out} {params.fields} {params.series} "
         "--manifest {output} --status {log.status} --status-inputs {params.cases} > {log.text} 2>&1"

@@ -31,6 +31,13 @@ properties:
     type: boolean
     default: true
     description: keep the full fields in sim/<scenario>/fields.npz (false - the probe series only, which is all analysis and reports read)
+  vtk_series_every:
+    type: integer
+    minimum: 0
+    description: >-
+      sim/<scenario>/network_series.pvd (the last cycle for ParaView) has a .vtp every this many stored times
+      (solver store_dt_s); 0 - no time series. Unset - every stored time (`cow-pipeline simulate-batch
+      --series-every`'s default)
 required: [results_dir]
 anyOf:
   - required: [patients_dir]

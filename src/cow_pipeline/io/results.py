@@ -3,8 +3,8 @@ read back with its checks. The one result class, which calls these, is `cow_pipe
 (`write` and `read`); here are the files, in both directions:
 
 Write side: `write_results` writes a result's `waveforms.csv`, `summary.json` (`summary_dict`), `fields.npz`,
-`case.json` and `network.vtp` (io/vtk_network.py, for ParaView and 3D Slicer), all in one folder that appears
-complete or not at all.
+`case.json`, `network.vtp` and the last cycle's time series `network_series.pvd` (+ `network_series/`;
+io/vtk_network.py, for ParaView and 3D Slicer), all in one folder that appears complete or not at all.
 
 Read side: `read_result_folder` checks one folder and returns the result's fields. A missing, truncated or
 inconsistent file is an `InputError` naming the file and what was expected.
@@ -23,7 +23,7 @@ from ..units import MMHG_DYN_CM2
 from .atomic import atomic_dir
 from .case_json import read_case
 from .jsonfile import read_json
-from .vtk_network import VTP_NAME, result_network, write_network_vtp
+from .vtk_network import SERIES_EVERY, VTP_NAME, result_network, write_network_vtp, write_series
 
 WAVEFORM_COLUMNS = ("vessel", "x_cm", "t_s", "p_mmHg", "q_ml_s", "a_cm2", "u_cm_s")
 RESULT_FILES = ("waveforms.csv", "summary.json", "fields.npz", "case.json")
@@ -94,12 +94,14 @@ def write_npz(path: Path, arrays: dict) -> None:
                 np.lib.format.write_array(fh, np.asanyarray(value), allow_pickle=False)
 
 
-def write_results(out_dir: Path, result, summary: dict, statistics, network: dict | None = None) -> None:
+def write_results(out_dir: Path, result, summary: dict, statistics, network: dict | None = None, *,
+                  series_every: int = SERIES_EVERY) -> None:
     """Write the whole result folder (`summary`: summary_dict's; `statistics`: the midpoint rule's function,
     analysis/metrics.midpoint_statistics, for network.vtp's points); it appears complete or not at all.
     `network`: the patient's network.json dict for network.vtp's coordinates; None: the one of the
     results folder results/<patient>/ when `out_dir` is its sim/<scenario>/ (io/patient_network.py),
-    else the case's node positions, else a schematic layout (io/vtk_network.py)."""
+    else the case's node positions, else a schematic layout (io/vtk_network.py). `series_every`: a series
+    frame every this many stored times (0: no series)."""
     out_dir = Path(out_dir)
     network = network if network is not None else result_network(out_dir)
     # probe series stay float64: at dt = 1.6e-5 s a step changes the pressure by ~4e-6 of its value, and
@@ -122,6 +124,8 @@ def write_results(out_dir: Path, result, summary: dict, statistics, network: dic
         write_npz(tmp / "fields.npz", {**arrays, **fields})
         (tmp / "case.json").write_text(json.dumps(result.case.to_dict(), indent=1))
         write_network_vtp(tmp / VTP_NAME, result, network, statistics, atomic=False)
+        if series_every:
+            write_series(tmp, result, network, statistics, every=series_every, atomic=False)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -21,6 +21,7 @@ table, an openBF model) is drawn in the schematic layout of `schematic_layout` (
 from __future__ import annotations
 
 import heapq
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -33,7 +34,9 @@ from .patient_network import read_patient_network, results_folder_of
 
 VTP_NAME = "network.vtp"
 SERIES_NAME = "network_series.pvd"
-SERIES_DIR = "network_series"  # the .pvd's .vtp files, one per stored time
+SERIES_DIR = "network_series"  # the .pvd's .vtp files, one per frame
+# the series default: a frame at every stored time (the solver's store_dt_s); k: every k-th; 0: no series
+SERIES_EVERY = 1
 POINT_STATISTICS = ("p_mean_mmHg", "p_sys_mmHg", "p_dia_mmHg", "q_mean_ml_s")
 LAYOUT_CENTERLINES = ("centerlines (network.json centerline_mm, else straight between node xyz_mm), in the "
                       "geometry stage's coordinates (field data 'coordinates')")
@@ -137,9 +140,17 @@ def vessel_lines(case, network: dict | None) -> tuple[dict[str, np.ndarray], str
 
 
 def schematic_layout(case) -> dict[str, np.ndarray]:
-    """A deterministic 2-D drawing of a network without coordinates: each node at x = its shortest path
-    length from the inlets (vessel lengths, mm), y = the mean leaf row of its subtree in the shortest-path
-    tree (leaves in vessel-file order, SCHEMATIC_ROW_MM apart); every vessel a straight line."""
+    """A deterministic 2-D drawing of a network without coordinates (`schematic_node_positions`): every
+    vessel a straight line between its nodes, (2, 3) mm."""
+    pos = schematic_node_positions(case)
+    return {v.name: np.array([pos[v.from_node], pos[v.to_node]]) for v in case.network.vessels}
+
+
+def schematic_node_positions(case) -> dict[str, np.ndarray]:
+    """Each node of a network without coordinates at x = its shortest path length from the inlets (vessel
+    lengths, mm), y = minus the mean leaf row of its subtree in the shortest-path tree (leaves in
+    vessel-file order, SCHEMATIC_ROW_MM apart, the first on top), z = 0. The report's network schematic
+    (report/figures.network_schematic) draws the same positions."""
     vessels = case.network.vessels
     adj: dict[str, list[tuple[float, int, str]]] = {n: [] for n in case.network.nodes}
     for i, v in enumerate(vessels):
@@ -173,8 +184,7 @@ def schematic_layout(case) -> dict[str, np.ndarray]:
                 continue
             stack.append((n, True))
             stack.extend((m, False) for m in reversed(children[n]))
-    pos = {n: np.array([dist.get(n, 0.0), -SCHEMATIC_ROW_MM * row.get(n, 0.0), 0.0]) for n in adj}
-    return {v.name: np.array([pos[v.from_node], pos[v.to_node]]) for v in vessels}
+    return {n: np.array([dist.get(n, 0.0), -SCHEMATIC_ROW_MM * row.get(n, 0.0), 0.0]) for n in adj}
 
 
 def along(line: np.ndarray, fraction: np.ndarray) -> np.ndarray:
@@ -268,35 +278,137 @@ def write_network_vtp(path: Path, result, network: dict | None, statistics, *, a
         _write_vtp(poly, tmp)
 
 
-def write_series(folder: Path, result, network: dict | None, statistics) -> None:
-    """network_series.pvd with network_series/t_<k>.vtp in `folder`: the last cycle at the stored times
-    (ParaView's time collection; pyvista's PVDReader). The .vtp files' folder appears whole (atomic_dir)
-    and the .pvd, which names them, is written after it (atomic_path)."""
+def write_series(folder: Path, result, network: dict | None, statistics, *, every: int = SERIES_EVERY,
+                 atomic: bool = True) -> None:
+    """network_series.pvd with network_series/t_<k>.vtp in `folder`: the last cycle at every `every`-th
+    stored time (ParaView's time collection; pyvista's PVDReader). With `atomic`, the .vtp files' folder
+    appears whole (atomic_dir) and the .pvd, which names them, is written after it (atomic_path); without,
+    `folder` is a temporary that io/atomic.atomic_dir makes appear whole."""
+    if every < 1:
+        raise ValueError(f"every = {every}: a series needs every >= 1 (0 means no series: do not call this)")
     samples = point_samples(result, statistics)
     base, _ = network_polydata(result.case, samples, network)
-    with atomic_dir(Path(folder) / SERIES_DIR) as sub:
-        rows = _write_series_files(sub, base, samples)
+    frames = np.arange(0, len(samples.t_s), every)
+    if atomic:
+        with atomic_dir(Path(folder) / SERIES_DIR) as sub:
+            rows = _write_series_files(sub, base, samples, frames)
+    else:
+        sub = Path(folder) / SERIES_DIR
+        sub.mkdir()
+        rows = _write_series_files(sub, base, samples, frames)
     text = ('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n  <Collection>\n'
             + "\n".join(rows) + "\n  </Collection>\n</VTKFile>\n")
-    atomic_write_text(Path(folder) / SERIES_NAME, text)
+    if atomic:
+        atomic_write_text(Path(folder) / SERIES_NAME, text)
+    else:
+        (Path(folder) / SERIES_NAME).write_text(text)
 
 
-def _write_series_files(sub: Path, base, samples: PointSamples) -> list[str]:
-    """One .vtp per stored time in `sub`; the .pvd's <DataSet> rows."""
+def series_frame_arrays(samples: PointSamples) -> dict[str, np.ndarray]:
+    """The per-time point arrays of the series, (n_points, n_t) float32 each: `p_mmHg`, `q_ml_s`,
+    `a_cm2`."""
+    return {"p_mmHg": (samples.series("p") / MMHG_DYN_CM2).astype(np.float32),
+            "q_ml_s": samples.series("q").astype(np.float32), "a_cm2": samples.series("a").astype(np.float32)}
+
+
+def series_polydata(base, arrays: dict[str, np.ndarray]):
+    """A frame of the series: `base`'s points, cells and static arrays (shared) plus `arrays` (name ->
+    (n_points,) float32) as point data."""
     from vtkmodules.util.numpy_support import numpy_to_vtk  # deferred: vtk loads in 0.3 s, only drawing needs it
     from vtkmodules.vtkCommonDataModel import vtkPolyData  # deferred: as above
 
+    poly = vtkPolyData()
+    poly.ShallowCopy(base)  # points and cells shared; the point data is the copy's own
+    for name, values in arrays.items():
+        arr = numpy_to_vtk(np.ascontiguousarray(values, dtype=np.float32), deep=True)
+        arr.SetName(name)
+        poly.GetPointData().AddArray(arr)
+    return poly
+
+
+def write_frame_vtp(poly, path: Path) -> bytes:
+    """Write `poly` as VTK's XML writer writes a series frame (appended raw data: unencoded, uncompressed,
+    little-endian, UInt64 block headers) and return the file's bytes."""
+    from vtkmodules.vtkIOXML import vtkXMLPolyDataWriter  # deferred: vtk loads in 0.3 s, only drawing needs it
+
+    writer = vtkXMLPolyDataWriter()
+    writer.SetFileName(str(path))
+    writer.SetInputData(poly)
+    writer.SetDataModeToAppended()
+    writer.SetEncodeAppendedData(False)
+    writer.SetCompressorTypeToNone()
+    writer.SetByteOrderToLittleEndian()
+    writer.SetHeaderTypeToUInt64()
+    if writer.Write() != 1:
+        raise OSError(f"VTK could not write {path}")
+    return Path(path).read_bytes()
+
+
+@dataclass(frozen=True)
+class ArraySlot:
+    """Where a float32 point array of a frame file sits: its values (after its 8-byte UInt64 length header)
+    and its RangeMin / RangeMax attributes, which VTK writes into fixed-width fields (value, quote, spaces)."""
+
+    values: slice
+    range_min: slice
+    range_max: slice
+
+    def fill(self, buf: bytearray, values: np.ndarray) -> None:
+        """Put `values` (float32) and their range, as VTK formats it (11 significant digits), into `buf`."""
+        buf[self.values] = values.astype("<f4").tobytes()
+        for field, v in ((self.range_min, values.min()), (self.range_max, values.max())):
+            text = f'{float(v):.11g}"'.encode("ascii")
+            width = field.stop - field.start
+            if len(text) > width:
+                raise OSError(f"series frame: range {text!r} does not fit VTK's {width}-character field")
+            buf[field] = text.ljust(width)
+
+
+def array_slots(template: bytes, names, n_points: int) -> dict[str, ArraySlot]:
+    """Where each float32 point array `names` sits in `template` (write_frame_vtp's bytes); the length
+    header of each is checked."""
+    head_end = template.index(b"<AppendedData")
+    underscore = template.index(b"_", head_end) + 1  # offsets count from the byte after '_'
+    head = template[:head_end].decode("ascii")
+    slots = {}
+    for name in names:
+        m = re.search(r'<DataArray type="Float32" Name="%s" format="appended" RangeMin="([^"]*"\s*)RangeMax="'
+                      r'([^"]*"\s*)offset="(\d+)"' % re.escape(name), head)
+        if m is None:
+            raise OSError(f"series frame: no appended Float32 array {name!r} in VTK's output")
+        at = underscore + int(m.group(3))
+        nbytes = int(np.frombuffer(template[at:at + 8], dtype="<u8")[0])
+        if nbytes != 4 * n_points:
+            raise OSError(f"series frame: array {name!r} has {nbytes} bytes, expected {4 * n_points}")
+        slots[name] = ArraySlot(values=slice(at + 8, at + 8 + nbytes), range_min=slice(m.start(1), m.end(1)),
+                                range_max=slice(m.start(2), m.end(2)))
+    return slots
+
+
+def frame_name(k: int) -> str:
+    """The file of the frame at stored time k (network_series/)."""
+    return f"t_{int(k):05d}.vtp"
+
+
+def _write_series_files(sub: Path, base, samples: PointSamples, frames: np.ndarray) -> list[str]:
+    """One .vtp per frame (an index into the stored times) in `sub`; the .pvd's <DataSet> rows.
+
+    VTK's XML writer costs about 1 ms a call whatever the file's size: 1.1 s for the 1100 stored times of
+    a cycle, more than a small case's solve. Every frame has the same layout (the same points, cells and
+    arrays; only the values of the three per-time arrays and their ranges in the XML differ), so VTK writes
+    the first frame and each other one is that file with those bytes replaced: the bytes VTK writes for
+    that frame (tests/unit/test_vtk_files.py compares them)."""
+    per_time = series_frame_arrays(samples)
+    first = {name: values[:, frames[0]] for name, values in per_time.items()}
+    template = write_frame_vtp(series_polydata(base, first), sub / frame_name(frames[0]))
+    slots = array_slots(template, per_time, len(samples.x_cm))
+    buf = bytearray(template)
     rows = []
-    per_time = {"p_mmHg": samples.series("p") / MMHG_DYN_CM2, "q_ml_s": samples.series("q"),
-                "a_cm2": samples.series("a")}
-    for k, t in enumerate(samples.t_s):
-        poly = vtkPolyData()
-        poly.ShallowCopy(base)  # points and cells shared; the point data is the copy's own
-        for name, values in per_time.items():
-            arr = numpy_to_vtk(np.ascontiguousarray(values[:, k], dtype=np.float32), deep=True)
-            arr.SetName(name)
-            poly.GetPointData().AddArray(arr)
-        name = f"t_{k:05d}.vtp"
-        _write_vtp(poly, sub / name)
-        rows.append(f'    <DataSet timestep="{float(t):.9g}" part="0" file="{SERIES_DIR}/{name}"/>')
+    for j, k in enumerate(frames):
+        name = frame_name(k)
+        if j:
+            for array, values in per_time.items():
+                slots[array].fill(buf, values[:, k])
+            (sub / name).write_bytes(buf)
+        rows.append(f'    <DataSet timestep="{float(samples.t_s[k]):.9g}" part="0" file="{SERIES_DIR}/{name}"/>')
     return rows

@@ -140,9 +140,11 @@ def layered_layout(g, roots) -> dict:
     return pos
 
 
-def network_schematic(case, path: Path, labelled=None) -> Path:
+def network_schematic(case, path: Path, labelled=None, positions: dict | None = None) -> Path:
     """The vessel graph: nodes (inlets, outlets, junctions) and vessels labelled with name, length and radius
-    (only the vessels in `labelled`, when given: the labels of a large network would cover each other)."""
+    (only the vessels in `labelled`, when given: the labels of a large network would cover each other).
+    `positions`: node -> (x, y) in mm, drawn to scale (a network without coordinates: network.vtp's
+    schematic layout, io/vtk_network.schematic_node_positions); None: a layered graph layout."""
     import networkx as nx  # deferred: ~0.2 s, only for the schematic's layout
 
     g = nx.MultiGraph()
@@ -150,10 +152,17 @@ def network_schematic(case, path: Path, labelled=None) -> Path:
         g.add_edge(v.from_node, v.to_node, key=v.name, vessel=v)
     inlets = {b.node for b in case.inlets}
     outlets = {b.node for b in case.boundaries if b.node not in inlets}
-    pos = layered_layout(nx.Graph(g), sorted(inlets))
     n = g.number_of_edges()
-    # a large network's schematic keeps a bounded height: its labels are only those of `labelled`
-    fig, ax = plt.subplots(figsize=(min(4.0 + 1.8 * max(x for x, _ in pos.values()), 13), min(4.5 + 0.15 * n, 9.0)))
+    if positions is None:
+        pos = layered_layout(nx.Graph(g), sorted(inlets))
+        # a large network's schematic keeps a bounded height: its labels are only those of `labelled`
+        size = (min(4.0 + 1.8 * max(x for x, _ in pos.values()), 13), min(4.5 + 0.15 * n, 9.0))
+    else:
+        pos = {node: (float(xy[0]), float(xy[1])) for node, xy in positions.items()}
+        xs, ys = [x for x, _ in pos.values()], [y for _, y in pos.values()]
+        width = min(max(6.0, 0.08 * (max(xs) - min(xs)) + 3.0), 13.0)  # inches; to scale, rows 20 mm apart
+        size = (width, min(max(3.5, width * (max(ys) - min(ys) + 30.0) / (max(xs) - min(xs) + 30.0) + 1.2), 9.0))
+    fig, ax = plt.subplots(figsize=size)
     for (a, b, key, d) in g.edges(keys=True, data=True):
         v = d["vessel"]
         (x0, y0), (x1, y1) = pos[a], pos[b]
@@ -179,7 +188,11 @@ def network_schematic(case, path: Path, labelled=None) -> Path:
             ax.annotate(f"{kind}: {b.kind}", (x, y), textcoords="offset points", xytext=(6, -12), fontsize=7,
                         color=colour)
     ax.set_title(f"{case.name.split('/')[0]}: vessel network, {len(case.network.vessels)} vessels\n"
-                 "arrows point from x = 0 to x = L; line width grows with the radius", fontsize=9)
+                 "arrows point from x = 0 to x = L; line width grows with the radius"
+                 + ("\nto scale: left to right the path length from the inlet, as network.vtp draws it"
+                    if positions is not None else ""), fontsize=9)
+    if positions is not None:
+        ax.set_aspect("equal", adjustable="datalim")
     ax.set_axis_off()
     fig.tight_layout()
     return _save(fig, path)

@@ -36,7 +36,7 @@ def draw(vtp_path: str, png_path: str) -> None:
         tubes = mesh.tube(radius=SCHEMATIC_TUBE_MM, n_sides=16)
     else:
         tubes = mesh.tube(scalars="radius_mm", absolute=True, radius_factor=TUBE_SCALE, n_sides=16)
-    pl = pv.Plotter(off_screen=True, window_size=(1400, 1000))
+    pl = pv.Plotter(off_screen=True, window_size=_window(tubes, mesh, schematic))
     pl.set_background("white")
     p_range = np.ptp(np.asarray(mesh.point_data["p_mean_mmHg"]))
     decimals = int(min(6, max(1, np.ceil(-np.log10(max(p_range, 1e-9) / 4.0)))))  # ticks that differ
@@ -55,10 +55,55 @@ def draw(vtp_path: str, png_path: str) -> None:
         pl.add_point_labels(np.array(label_pts), label_txt, font_size=14, point_size=1, shape_opacity=0.5,
                             always_visible=True, text_color="black")
     pl.add_text(_view(pl, mesh, schematic), font_size=10, color="black", position="upper_left")
-    pl.reset_camera()
-    pl.camera.zoom(0.95)
+    _fit(pl, tubes, mesh, schematic)
     pl.screenshot(png_path)
     pl.close()
+
+
+WIDTH_PX = 1400
+MARGIN_PX = (60, 60, 150, 50)  # left, right, bottom (the colour bar), top (the caption)
+
+
+def _screen_axes(mesh, schematic: bool) -> tuple[int, int]:
+    """The LPS axes across and up the picture in `_view`'s view."""
+    if schematic:
+        return 0, 1
+    thinnest = int(np.argmin(np.ptp(np.asarray(mesh.points), axis=0)))
+    return {2: (0, 1), 1: (0, 2), 0: (1, 2)}[thinnest]
+
+
+def _extent(tubes, mesh, schematic: bool) -> tuple[float, float]:
+    """The drawing's width and height on the screen [mm]."""
+    b = np.asarray(tubes.bounds).reshape(3, 2)
+    across, up = _screen_axes(mesh, schematic)
+    return max(float(np.ptp(b[across])), 1e-6), max(float(np.ptp(b[up])), 1e-6)
+
+
+def _window(tubes, mesh, schematic: bool) -> tuple[int, int]:
+    """A picture WIDTH_PX wide whose height follows the drawing's aspect (500 to 1100 px), so that a
+    flat schematic is not a strip in a square of white."""
+    w, h = _extent(tubes, mesh, schematic)
+    inner = WIDTH_PX - MARGIN_PX[0] - MARGIN_PX[1]
+    return WIDTH_PX, int(np.clip(inner * h / w + MARGIN_PX[2] + MARGIN_PX[3], 500, 1100))
+
+
+def _fit(pl, tubes, mesh, schematic: bool) -> None:
+    """Parallel projection with the drawing filling the picture inside the margins (a perspective camera's
+    reset fits the bounding sphere and leaves a wide drawing small)."""
+    pl.enable_parallel_projection()
+    pl.reset_camera()
+    w, h = _extent(tubes, mesh, schematic)
+    width_px, height_px = pl.window_size
+    inner_w = width_px - MARGIN_PX[0] - MARGIN_PX[1]
+    inner_h = height_px - MARGIN_PX[2] - MARGIN_PX[3]
+    mm_per_px = max(w / inner_w, h / inner_h)
+    pl.camera.parallel_scale = 0.5 * height_px * mm_per_px  # half the picture's height [mm]
+    # the colour bar below and the caption above: the drawing's centre goes to the inner area's centre
+    shift_px = 0.5 * (MARGIN_PX[2] - MARGIN_PX[3])
+    up = np.asarray(pl.camera.up, float)
+    focal = np.asarray(pl.camera.focal_point, float) - up / np.linalg.norm(up) * shift_px * mm_per_px
+    position = np.asarray(pl.camera.position, float) - up / np.linalg.norm(up) * shift_px * mm_per_px
+    pl.camera.focal_point, pl.camera.position = tuple(focal), tuple(position)
 
 
 def _view(pl, mesh, schematic: bool) -> str:

@@ -32,7 +32,7 @@ from ..io.analysis_files import read_metrics
 from ..io.atomic import atomic_dir, atomic_write_text
 from ..io.jsonfile import read_json
 from ..io.patient_network import network_file, read_patient_network
-from ..io.vtk_network import VTP_NAME
+from ..io.vtk_network import VTP_NAME, schematic_node_positions
 from ..layout import ResultsLayout
 from ..patient_folder import plan_patient
 from ..result import SimulationResult
@@ -145,7 +145,8 @@ def _network_vtp_figure(control, fig_dir: Path) -> list[Figure]:
     return [Figure("network_vtp", "Network for ParaView and 3D Slicer",
                    f"sim/{control.scenario}/{VTP_NAME} as ParaView or 3D Slicer opens it (rendered off-screen with "
                    "pyvista): tubes of the vessels' radius coloured by the mean pressure over the last cycle at every "
-                   "grid node and probe; `cow-pipeline export-vtk --series` adds the last cycle's time series.", png)]
+                   "grid node and probe. Beside it, network_series.pvd holds the last cycle at every stored time (open it in "
+                   "ParaView and press play).", png)]
 
 
 def make_figures(patient_results: Path, records, metrics, wia_series: dict, fig_dir: Path,
@@ -197,7 +198,9 @@ def make_figures(patient_results: Path, records, metrics, wia_series: dict, fig_
                           "model; stenosed vessels red." + ("" if sel.is_whole else
                                                            " Labels on the named and largest vessels only."),
                           figures.network_schematic(control.case, fig_dir / "network.png",
-                                                    labelled=None if sel.is_whole else set(sel.shown))))
+                                                    labelled=None if sel.is_whole else set(sel.shown),
+                                                    positions=schematic_node_positions(control.case)
+                                                    if plan.lines is None else None)))
     has_territory = any(t for t in plan.territory.values())
     if has_territory:
         drawn = [r.scenario for r in shown][:4]
