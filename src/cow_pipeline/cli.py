@@ -18,9 +18,9 @@ from typing import NamedTuple
 
 from .analysis.tables import analyse_patient
 from .batch import result_line, run_case, simulate_batch, with_cycles
-from .case_files import load_case_any
-from .calibration import calibrate_patient, check_calibrate_block, read_calibration
-from .cases import build_cases, load_patient
+from .case_files import load_case_any, patient_calibration
+from .calibration import calibrate_patient, check_calibrate_block
+from .cases import build_cases
 from .errors import CowError, InputError
 from .geometry import run_geometry
 from .io.analysis_files import write_analysis
@@ -54,7 +54,7 @@ class Done(NamedTuple):
 
 def cmd_simulate(args) -> Done:
     case = load_case_any(Path(args.case), patient=Path(args.patient) if args.patient else None,
-                         scenario=args.scenario)
+                         scenario=args.scenario, calibration=Path(args.calibration) if args.calibration else None)
     case = with_cycles(case, args.cycles)
     _, result = run_case(case, Path(args.out), store_fields=not args.no_fields, series_every=args.series_every,
                          indent="")
@@ -107,10 +107,7 @@ def cmd_calibrate(args) -> Done:
 
 def cmd_cases(args) -> Done:
     spec = read_network_spec(Path(args.network), kind="network_json") if args.network else None
-    calibration = read_calibration(Path(args.calibration)) if args.calibration else None
-    if calibration is None and load_patient(Path(args.patient))["calibrate"] is not None:
-        warnings.warn(f"{args.patient} has a calibrate: block, but no --calibration was given: these cases have the "
-                      "uncalibrated outlets (run `cow-pipeline calibrate` and pass its calibration.json)")
+    calibration = patient_calibration(Path(args.patient), Path(args.calibration) if args.calibration else None)
     cases = build_cases(Path(args.patient), network_spec=spec, calibration=calibration)
     out = Path(args.out)
     if args.scenario:
@@ -166,7 +163,7 @@ def cmd_export_vtk(args) -> Done:
 
 def cmd_export_openbf(args) -> Done:
     case = load_case_any(Path(args.case), patient=Path(args.patient) if args.patient else None,
-                         scenario=args.scenario)
+                         scenario=args.scenario, calibration=Path(args.calibration) if args.calibration else None)
     model = export_openbf(case, Path(args.out), approximate=args.approximate)
     inlet = Path(args.out).parent / model.top["inlet_file"]
     n = len(model.messages())
@@ -213,6 +210,12 @@ def add_series_option(parser: argparse.ArgumentParser) -> None:
                              f"stored times (default {SERIES_EVERY}: every stored time; 0: no time series)")
 
 
+def add_calibration_option(parser: argparse.ArgumentParser) -> None:
+    """--calibration of the commands that build a case from a patient.yaml or a vessel table."""
+    parser.add_argument("--calibration", help="calibration.json (`cow-pipeline calibrate`): its outlet factors apply "
+                                              "to the case built from a patient.yaml or vessel table")
+
+
 def add_export_commands(sub) -> None:
     """`export-vtk` and `export-openbf`: a result folder for ParaView and 3D Slicer, a case for openBF."""
     x = sub.add_parser("export-vtk", help="network.vtp (and the last cycle's time series) of result folders, "
@@ -232,6 +235,7 @@ def add_export_commands(sub) -> None:
                         "approximation in the file's header (default: stop and name them)")
     o.add_argument("--patient", help="patient.yaml for a vessel table (default: beside the table)")
     o.add_argument("--scenario", help="scenario name, for a patient.yaml with several")
+    add_calibration_option(o)
     o.set_defaults(func=cmd_export_openbf)
 
 
@@ -245,6 +249,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--scenario", help="scenario name, for a patient.yaml with several")
     s.add_argument("--cycles", type=int, help="override the maximum number of cycles")
     s.add_argument("--no-fields", action="store_true", help="do not store full fields in fields.npz")
+    add_calibration_option(s)
     add_series_option(s)
     s.set_defaults(func=cmd_simulate)
     b = sub.add_parser("simulate-batch", help="run many cases in one process (one result folder each)")

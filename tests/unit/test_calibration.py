@@ -225,6 +225,35 @@ def test_the_command_line_writes_calibration_json(tmp_path, capsys):
     assert mca == rec["outlets"]["mca_outlet"]["after"]
 
 
+def test_simulate_and_export_openbf_build_the_case_cases_builds_with_the_calibration(tmp_path, capsys):
+    """`simulate patient.yaml --scenario S --calibration C` runs the case `cases --calibration C` writes (the
+    same outlets, factors applied); without --calibration it warns that the outlets are uncalibrated; a
+    --calibration with a case .json (whose outlets are fixed) is bad input, exit status 2."""
+    path = patient(tmp_path, {"targets": [{"quantity": "p_mean_mmHg", "vessel": "MCA", "value": 85, "tolerance": 1}],
+                              "parameters": [{"kind": "resistance", "outlets": "all"}], "max_simulations": 0})
+    out = tmp_path / "calibration"
+    assert main(["calibrate", str(path), "--out", str(out)]) == 0
+    record = out / "calibration.json"
+    assert main(["cases", str(path), "--calibration", str(record), "--out", str(tmp_path / "cases")]) == 0
+    sim = tmp_path / "sim"
+    assert main(["simulate", str(path), "--scenario", "mca_50", "--calibration", str(record), "--cycles", "1",
+                 "--series-every", "0", "--out", str(sim)]) == 0
+    ran = json.loads((sim / "case.json").read_text())["boundaries"]
+    assert ran == json.loads((tmp_path / "cases" / "mca_50.json").read_text())["boundaries"]
+    factor = json.loads(record.read_text())["parameters"][0]["factor"]
+    plain = {b.node: b for b in next(c for c in build_cases(path) if c.scenario == "mca_50").boundaries}
+    mca = next(b for b in ran if b["node"] == "mca_outlet")
+    total = plain["mca_outlet"].R1_dyn_s_cm5 + plain["mca_outlet"].R2_dyn_s_cm5
+    assert mca["R1_dyn_s_cm5"] + mca["R2_dyn_s_cm5"] == pytest.approx(factor * total) and abs(factor - 1) > 0.05
+    with pytest.warns(UserWarning, match="no --calibration was given"):
+        main(["export-openbf", str(path), "--scenario", "control", "--approximate", "--out", str(tmp_path / "m.yaml")])
+    capsys.readouterr()
+    assert main(["simulate", str(tmp_path / "cases" / "control.json"), "--calibration", str(record),
+                 "--out", str(tmp_path / "bad")]) == 2
+    assert "applies to a patient.yaml or a vessel table" in capsys.readouterr().err
+    assert not (tmp_path / "bad").exists()
+
+
 def test_the_correction_removes_a_defect_the_linear_model_does_not_have(tmp_path, monkeypatch):
     """A stand-in for the simulation: the linear model plus a defect that grows with the outlets'
     resistance (3 mmHg per unit of the log factor, 2 % of the share), which the linear fit cannot see.

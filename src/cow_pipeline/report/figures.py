@@ -161,7 +161,8 @@ def network_schematic(case, path: Path, labelled=None, positions: dict | None = 
         pos = {node: (float(xy[0]), float(xy[1])) for node, xy in positions.items()}
         xs, ys = [x for x, _ in pos.values()], [y for _, y in pos.values()]
         width = min(max(6.0, 0.08 * (max(xs) - min(xs)) + 3.0), 13.0)  # inches; to scale, rows 20 mm apart
-        size = (width, min(max(3.5, width * (max(ys) - min(ys) + 30.0) / (max(xs) - min(xs) + 30.0) + 1.2), 9.0))
+        # the axes to the drawing's aspect (equal scales), plus the title's three lines
+        size = (width, min(max(3.5, width * (max(ys) - min(ys)) / max(max(xs) - min(xs), 1.0) + 1.6), 9.0))
     fig, ax = plt.subplots(figsize=size)
     for (a, b, key, d) in g.edges(keys=True, data=True):
         v = d["vessel"]
