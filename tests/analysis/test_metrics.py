@@ -7,7 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from cow_pipeline.analysis.metrics import flow_metrics, pressure_metrics
+from cow_pipeline.analysis.metrics import along_vessel_extremes, flow_metrics, pressure_metrics
+from cow_pipeline.analysis.scenario import scenario_metrics
+from tests.unit.test_vtk_files import synthetic_result
 
 N = 20000
 T = 1.0
@@ -56,3 +58,25 @@ def test_pressure_of_a_sinusoid():
     assert m["p_mean_mmHg"] == pytest.approx(80.0, abs=1e-9)
     assert m["p_sys_mmHg"] == pytest.approx(100.0, rel=1e-6)
     assert m["p_dia_mmHg"] == pytest.approx(60.0, rel=1e-6)
+
+
+def test_along_vessel_extremes_are_over_every_probe_and_time():
+    """Three probes; the lowest pressure (-5 mmHg) is at the second probe's t = 0.75, the fastest speed at the
+    third probe: |q| / A = 6 / 0.02 = 300 cm/s, with a reverse flow (the speed is unsigned)."""
+    p = np.vstack([80.0 + 10.0 * np.sin(2 * np.pi * t), 5.0 + 10.0 * np.sin(2 * np.pi * t),
+                   60.0 + 0.0 * t]) * 1333.22
+    q = np.vstack([2.0 + 0.0 * t, 1.0 + 0.0 * t, -6.0 * np.cos(np.pi * t) ** 2])
+    a = np.vstack([0.04 + 0.0 * t, 0.04 + 0.0 * t, 0.02 + 0.0 * t])
+    m = along_vessel_extremes(p, q, a)
+    assert m["p_lowest_mmHg"] == pytest.approx(-5.0, rel=1e-6)
+    assert m["u_peak_cm_s"] == pytest.approx(300.0, rel=1e-12)
+
+
+def test_a_scenario_table_has_the_extremes_along_each_vessel():
+    """The synthetic result of tests/unit/test_vtk_files.py: p = 80 + x + 10 sin(2 pi t) mmHg on a 10 cm
+    vessel, q = 5 + 2 cos(2 pi t) ml/s, A = 0.25 cm^2: lowest 70 mmHg (x = 0, t = 0.75 s), against 75 at
+    the midpoint; peak speed 7 / 0.25 = 28 cm/s."""
+    row = scenario_metrics(synthetic_result())[0]
+    assert row["p_lowest_mmHg"] == pytest.approx(70.0, rel=1e-12)
+    assert row["p_dia_mmHg"] == pytest.approx(75.0, rel=1e-12)
+    assert row["u_peak_cm_s"] == pytest.approx(28.0, rel=1e-12)

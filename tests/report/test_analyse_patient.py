@@ -5,11 +5,13 @@ from __future__ import annotations
 
 import math
 import re
+import shutil
 
 import numpy as np
 import pandas as pd
 import pytest
 
+from cow_pipeline.cli import main
 from cow_pipeline.result import SimulationResult
 
 from .conftest import PATIENT, SCENARIOS
@@ -119,3 +121,34 @@ def test_report_is_self_contained_and_states_its_inputs(results_root):
     for figure in ("Vessel network", "Pressure and flow along each vessel", "Scenarios compared",
                    "Separated wave intensity", "Metrics against area reduction"):
         assert figure in html
+
+
+def test_the_report_warns_where_a_pressure_falls_below_atmospheric(results_root, patient_copy):
+    """The simulated patient stays above 20 mmHg (no warning); with the MCA's lowest pressure in
+    metrics.csv set to -12.3 mmHg at 512 cm/s, the report names it at a glance."""
+    assert "Implausible state" not in (results_root / PATIENT.name / "report.html").read_text()
+    m = pd.read_csv(patient_copy / "analysis" / "metrics.csv")
+    assert (m["p_lowest_mmHg"] > 20).all() and (m["p_lowest_mmHg"] <= m["p_dia_mmHg"]).all()
+    hit = (m["scenario"] == "mca_stenosis_90") & (m["vessel"] == "MCA")
+    m.loc[hit, ["p_lowest_mmHg", "u_peak_cm_s"]] = [-12.3, 512.0]
+    m.to_csv(patient_copy / "analysis" / "metrics.csv", index=False)
+    assert main(["report", str(patient_copy), "--out", str(patient_copy / "report.html"), "--patient-dir",
+                 str(PATIENT)]) == 0
+    html = (patient_copy / "report.html").read_text()
+    assert "Implausible state: the pressure falls below 0 mmHg" in html
+    assert "MCA in mca_stenosis_90: -12 mmHg, peak speed 512 cm/s" in html
+
+
+def test_the_cohort_counts_the_vessels_below_atmospheric_per_patient(results_root, tmp_path):
+    """Two copies of the patient, one with two scenario-vessel rows of metrics.csv below 0 mmHg: the cohort's
+    patient table shows 0 and 2 (the second marked bad)."""
+    results = tmp_path / "results"
+    for pid in ("plain", "low"):
+        shutil.copytree(results_root / PATIENT.name, results / pid, ignore=shutil.ignore_patterns("network_series*"))
+    m = pd.read_csv(results / "low" / "analysis" / "metrics.csv")
+    m.loc[m["vessel"] == "MCA", "p_lowest_mmHg"] = -3.0
+    m.to_csv(results / "low" / "analysis" / "metrics.csv", index=False)
+    assert main(["cohort", str(results), "--out", str(results / "cohort")]) == 0
+    html = (results / "cohort" / "report.html").read_text()
+    rows = {pid: re.search(rf'<td class="l">{pid}</td>(.*?)</tr>', html, re.S).group(1) for pid in ("plain", "low")}
+    assert '<td class="">0</td>' in rows["plain"] and '<td class="bad">2</td>' in rows["low"]

@@ -18,6 +18,10 @@ goes, so a collateral that runs against the drawn direction of its vessel is mea
   the vessel: proximal is the vessel feeding that node most (its end probe), distal the stenosed vessel's
   inlet probe; `at: outlet` is measured from the vessel's outlet probe to the boundary's mean pressure
   (summary.json `boundaries`); `at: interior` between the probes nearest either side of the lesion.
+
+Along the whole vessel (every probe of it, not only the midpoint), the check of a plausible state:
+* p_lowest_mmHg: the lowest pressure at any of its probes over the cycle [mmHg]
+* u_peak_cm_s: the largest cross-sectional mean speed |q| / A at any of its probes over the cycle [cm/s]
 """
 
 from __future__ import annotations
@@ -50,8 +54,14 @@ METRICS = (
     Metric("reverse_volume_ml", "ml", "volume moved against the mean direction per cycle"),
     Metric("stenosis_dp_mmHg", "mmHg", "mean pressure drop across the vessel's stenosis"),
     Metric("stenosis_pressure_ratio", "-", "distal / proximal mean pressure across the stenosis"),
+    Metric("p_lowest_mmHg", "mmHg", "lowest pressure anywhere along the vessel (its probes) over the cycle"),
+    Metric("u_peak_cm_s", "cm/s", "largest mean speed |q| / A anywhere along the vessel (its probes) over the cycle"),
 )
 METRIC_UNITS = {m.name: m.unit for m in METRICS}
+# below atmospheric pressure a cerebral artery collapses (intracranial pressure is 5-15 mmHg above it) and
+# the tube law is outside the range it was fitted on: the patient and cohort reports warn where
+# p_lowest_mmHg is below this (docs/analysis.md)
+LOWEST_PLAUSIBLE_MMHG = 0.0
 
 
 def flow_range(q_ml_s) -> dict:
@@ -82,6 +92,14 @@ def flow_metrics(t_s, q_ml_s, *, total_inflow_ml_s: float | None = None) -> dict
 def pressure_metrics(p_dyn_cm2) -> dict:
     p = np.asarray(p_dyn_cm2, dtype=float) / MMHG_DYN_CM2
     return {"p_mean_mmHg": float(p.mean()), "p_sys_mmHg": float(p.max()), "p_dia_mmHg": float(p.min())}
+
+
+def along_vessel_extremes(p_dyn_cm2, q_ml_s, a_cm2) -> dict:
+    """p_lowest_mmHg and u_peak_cm_s of a vessel from the series of all its probes, each (n_probes, n_t):
+    pressure [dyn/cm^2], flow [ml/s], area [cm^2]."""
+    p = np.asarray(p_dyn_cm2, dtype=float)
+    u = np.abs(np.asarray(q_ml_s, dtype=float)) / np.asarray(a_cm2, dtype=float)
+    return {"p_lowest_mmHg": float(p.min()) / MMHG_DYN_CM2, "u_peak_cm_s": float(u.max())}
 
 
 def midpoint_statistics(p_dyn_cm2, q_ml_s) -> dict:

@@ -1,11 +1,12 @@
 """One simulated scenario's metrics table: one row per vessel, the METRICS of analysis/metrics.py (their
-definitions, the stenosis pressure drop's included) at the vessel's midpoint probe over the last cycle.
+definitions, the stenosis pressure drop's included) at the vessel's midpoint probe over the last cycle,
+and the extremes along the whole vessel (all its probes).
 """
 
 from __future__ import annotations
 
 from ..units import MMHG_DYN_CM2
-from .metrics import flow_metrics, pressure_metrics
+from .metrics import along_vessel_extremes, flow_metrics, pressure_metrics
 
 
 def total_inflow_ml_s(rec) -> float:
@@ -86,5 +87,7 @@ def scenario_metrics(rec) -> list[dict]:
         else:
             row["stenosis_dp_mmHg"] = float("nan")
             row["stenosis_pressure_ratio"] = float("nan")
+        ks = rec.probes_of(v.name)
+        row.update(along_vessel_extremes(rec.probe_p[ks], rec.probe_q[ks], rec.probe_a[ks]))
         rows.append(row)
     return rows

@@ -12,6 +12,7 @@ from pathlib import Path
 import pandas as pd
 
 from .. import provenance
+from ..analysis.metrics import LOWEST_PLAUSIBLE_MMHG
 from ..errors import InputError
 from ..io.analysis_files import read_metrics
 from ..io.atomic import atomic_dir
@@ -57,6 +58,9 @@ def patient_overview(pid: str, layout: ResultsLayout, metrics: pd.DataFrame, out
     return {"patient": pid, "scenarios": len(scen), "vessels": metrics["vessel"].nunique(), "converged": conv,
             "mass_balance": f"{mass:.2g}", "max_stenosis": f"{100 * metrics['area_reduction'].max():.0f}",
             "inflow": f"{inflow:.3g}",
+            # scenario-vessel pairs whose pressure falls below atmospheric anywhere along the vessel
+            "below_atmospheric": int((metrics["p_lowest_mmHg"] < LOWEST_PLAUSIBLE_MMHG).sum())
+            if "p_lowest_mmHg" in metrics else None,
             "report": os.path.relpath(report, out_dir) if report.is_file() else None}
 
 
@@ -102,7 +106,7 @@ def build_cohort(results_dir: Path, out_dir: Path, *, patients: list[str] | None
         (tmp / "report.html").write_text(render(
             "cohort.html.j2", n_ok=len(tables), n_patients=len(patients), n_rows=len(summary),
             date=provenance.now_utc(), git_revision=provenance.git_revision(), missing=missing,
-            patients=overview, figures=figs))
+            patients=overview, figures=figs, lowest_plausible=LOWEST_PLAUSIBLE_MMHG))
     return out_dir, missing
 
 

@@ -24,7 +24,7 @@ import yaml
 
 from .. import anatomy, provenance
 from ..analysis.impedance import outlet_impedances
-from ..analysis.metrics import METRICS
+from ..analysis.metrics import LOWEST_PLAUSIBLE_MMHG, METRICS
 from ..analysis.tables import analyse_patient, flow_change_vs_control, scenario_order
 from ..analysis.territories import OTHER, TERRITORY_COLUMNS, territory_table, vessel_territories
 from ..errors import CowError, InputError
@@ -77,7 +77,8 @@ def _analysis_tables(patient_results: Path, records, network=None):
     scen = [r.scenario for r in records]
     if adir.metrics_csv.is_file() and all(p.is_file() for s in scen for p in (adir.wia_csv(s), adir.wia_series_csv(s))):
         metrics = read_metrics(adir.metrics_csv)
-        if sorted(metrics["scenario"].unique()) == sorted(scen):
+        # every metric of this version (a metrics.csv from before one was added is computed again)
+        if sorted(metrics["scenario"].unique()) == sorted(scen) and all(m.name in metrics for m in METRICS):
             wia = pd.concat([pd.read_csv(adir.wia_csv(s)) for s in scen], ignore_index=True)
             return (metrics, wia, {s: pd.read_csv(adir.wia_series_csv(s)) for s in scen},
                     _territories(adir.territories_csv, records, network))
@@ -298,6 +299,14 @@ def _glance(metrics: pd.DataFrame) -> tuple[pd.DataFrame, str]:
     return pd.DataFrame(rows).fillna("–"), control
 
 
+def implausible_pressures(metrics: pd.DataFrame) -> list[str]:
+    """One line per scenario and vessel whose pressure falls below LOWEST_PLAUSIBLE_MMHG anywhere along it
+    (metrics.csv `p_lowest_mmHg`), lowest first, with the vessel's peak speed."""
+    low = metrics[metrics["p_lowest_mmHg"] < LOWEST_PLAUSIBLE_MMHG].sort_values("p_lowest_mmHg")
+    return [f"{r.vessel} in {r.scenario}: {r.p_lowest_mmHg:.0f} mmHg, peak speed {r.u_peak_cm_s:.0f} cm/s"
+            for r in low.itertuples()]
+
+
 def _network_json_of(patient_dir: Path | None) -> Path | None:
     """The network.json a patient folder's patient.yaml names (`network_json:`), or None: no folder, another
     kind of network, or a folder that cannot be planned (its check and cases stages name why)."""
@@ -477,6 +486,7 @@ def _render(patient_results, records, metrics, wia, order, figs, patient_dir, pl
         n_scenarios=len(records), date=provenance.now_utc(), stenosed=sorted(
             {v.name for r in records for v in r.case.network.vessels if any(s.area_reduction > 0 for s in v.stenoses)}),
         control=control, all_converged=all(r.converged for r in records),
+        implausible=implausible_pressures(metrics), lowest_plausible=LOWEST_PLAUSIBLE_MMHG,
         glance_table=table_html(glance, left=("scenario",)),
         figures=[{"key": f.key, "title": f.title, "caption": f.caption, "data_uri": data_uri(f.path)} for f in figs],
         metric_doc="; ".join(f"{m.name} [{m.unit}]: {m.doc}" for m in METRICS) + ".",
