@@ -66,10 +66,12 @@ MARGIN_PX = (60, 60, 150, 50)  # left, right, bottom (the colour bar), top (the 
 
 def _screen_axes(mesh, schematic: bool) -> tuple[int, int]:
     """The LPS axes across and up the picture in `_view`'s view."""
-    if schematic:
-        return 0, 1
-    thinnest = int(np.argmin(np.ptp(np.asarray(mesh.points), axis=0)))
-    return {2: (0, 1), 1: (0, 2), 0: (1, 2)}[thinnest]
+    return (0, 1) if schematic else {2: (0, 1), 1: (0, 2), 0: (1, 2)}[_thinnest(mesh)]
+
+
+def _thinnest(mesh) -> int:
+    """The LPS axis along which the network is thinnest: `_view` looks along it."""
+    return int(np.argmin(np.ptp(np.asarray(mesh.points), axis=0)))
 
 
 def _extent(tubes, mesh, schematic: bool) -> tuple[float, float]:
@@ -112,7 +114,7 @@ def _view(pl, mesh, schematic: bool) -> str:
     if schematic:
         pl.view_xy()
         return "schematic layout (no coordinates): x = path length from the inlet"
-    thinnest = int(np.argmin(np.ptp(np.asarray(mesh.points), axis=0)))
+    thinnest = _thinnest(mesh)
     if thinnest == 2:
         pl.view_xy()
         pl.camera.up = (0, -1, 0)  # anterior (-P) up
