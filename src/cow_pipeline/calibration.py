@@ -44,7 +44,7 @@ from scipy.optimize import least_squares
 
 from . import anatomy
 from .analysis.metrics import midpoint_statistics
-from .analysis.territories import vessel_territories
+from .anatomy import vessel_territories
 from .cases import build_cases, load_patient
 from .errors import InputError
 from .outlet_factors import COMPLIANCE_KINDS, RESISTANCE_KINDS, scaled_boundaries

@@ -36,6 +36,7 @@ from pathlib import Path
 
 
 from . import anatomy, steady_network
+from .physiology import population
 from .case import Case
 from .errors import InputError
 from .io.network_json import read_network_spec
@@ -103,10 +104,10 @@ INLETS_AUTO_SPEC = (
     Param(name="waveform_csv", unit="-", kind=str,
           doc="CSV with columns t_s, q_ml_s: the inflow's shape, scaled to each inlet's mean flow"),
     replace(PERIOD_S, doc="period of the table (default: its last time)"),
-    Param(name="total_ml_s", unit="ml/s", default=anatomy.TOTAL_CEREBRAL_FLOW_ML_MIN / 60.0, check="positive",
+    Param(name="total_ml_s", unit="ml/s", default=population.TOTAL_CEREBRAL_FLOW_ML_MIN / 60.0, check="positive",
           range=MEAN_FLOW_ML_S, why=MEAN_FLOW_WHY,
           doc="total mean inflow shared between the inlets (default 717 ml/min, Zarrinkoob et al. 2015)"),
-    Param(name="ica_share", unit="-", default=anatomy.INFLOW_SHARES["ICA"], check="unit_interval",
+    Param(name="ica_share", unit="-", default=population.INFLOW_SHARES["ICA"], check="unit_interval",
           doc="share of the total through the internal carotids when the vertebro-basilar inflow is an inlet "
               "too (Zarrinkoob et al. 2015: 72 %; the basilar or vertebrals take the rest)"),
     Param(name="flows_ml_s", unit="ml/s", default=None, kind=dict,

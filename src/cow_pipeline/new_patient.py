@@ -22,7 +22,8 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from . import __version__, anatomy, workflow_snakefile
+from . import __version__, workflow_snakefile
+from .physiology import population
 from .errors import InputError
 # the geometry stage's own tests of what a file is (geometry/__init__.py), so the two agree
 from .geometry import _has_lines_only, _is_table
@@ -35,7 +36,7 @@ WAVEFORM_SOURCE = Path("data") / "patients" / "kang2023_three_daughter" / "inflo
 WAVEFORM_FILE = "inflow.csv"
 WAVEFORM_PERIOD_S = 1.1  # the bundled waveform's period (its README)
 #: Zarrinkoob et al. 2015: total cerebral blood flow, written out in ml/s so that patient.yaml shows it
-TOTAL_ML_S = round(anatomy.TOTAL_CEREBRAL_FLOW_ML_MIN / 60.0, 2)
+TOTAL_ML_S = round(population.TOTAL_CEREBRAL_FLOW_ML_MIN / 60.0, 2)
 #: names the folder's own files take; an input file is never copied over one of them
 RESERVED = (PATIENT_FILE, "README.md", "Snakefile", WAVEFORM_FILE, "results")
 # the folder name is the patient id: a path component of every result and of the workflow's shell commands

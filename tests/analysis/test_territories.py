@@ -8,7 +8,8 @@ from types import SimpleNamespace
 
 import pytest
 
-from cow_pipeline.analysis.territories import OTHER, Outlet, territory_flows, vessel_territories
+from cow_pipeline.analysis.territories import OTHER, Outlet, territory_flows
+from cow_pipeline.anatomy import vessel_territories
 
 
 def test_territory_flows_hand_example():

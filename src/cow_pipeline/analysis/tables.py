@@ -24,7 +24,8 @@ from ..case import Case
 from ..io.patient_network import read_patient_network, results_folder_of
 from .metrics import METRICS
 from .scenario import scenario_metrics
-from .territories import territory_table, vessel_territories
+from ..anatomy import vessel_territories
+from .territories import territory_table
 from .wave_intensity import WAVES, site_wave_intensity, wave_summary
 
 SWEEP_METRICS = tuple(m.name for m in METRICS if not m.name.startswith("stenosis_"))

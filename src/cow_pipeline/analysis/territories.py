@@ -1,5 +1,5 @@
 """Flow per vascular territory: the mean outflow of each territory's outlets as a share of the total
-inflow, beside Zarrinkoob et al. 2015's shares (anatomy.TERRITORY_SHARES: per side MCA 21 %, ACA 12 %,
+inflow, beside Zarrinkoob et al. 2015's shares (physiology/population.py TERRITORY_SHARES: per side MCA 21 %, ACA 12 %,
 PCA 8 % of the total cerebral flow).
 
 A vessel's territory is the network's `territory` field where network.json (or a vessel table) carries
@@ -26,6 +26,7 @@ import numpy as np
 import pandas as pd
 
 from .. import anatomy
+from ..physiology import population
 from ..units import MMHG_DYN_CM2
 from .scenario import total_inflow_ml_s
 
@@ -40,22 +41,6 @@ class Outlet:
     territory: str | None
     q_mean_ml_s: float  # mean outflow (positive out of the network)
     p_mean_mmHg: float = float("nan")
-
-
-def vessel_territories(vessels, network: Mapping | None = None) -> dict[str, str | None]:
-    """Vessel name -> territory (one of anatomy.TERRITORIES) or None. `vessels`: objects with `name` and
-    `label` (network.Vessel); `network`: a network dict (network.json) whose vessels may carry `territory`,
-    which wins over the label where it names a territory."""
-    given = {}
-    for v in (network or {}).get("vessels", ()):
-        t = v.get("territory")
-        if isinstance(t, str) and t.strip():
-            given[v["name"]] = t.strip()
-    out = {}
-    for v in vessels:
-        t = given.get(v.name)
-        out[v.name] = t if t in anatomy.TERRITORIES else anatomy.territory_of(v.label) if t is None else None
-    return out
 
 
 def territory_flows(outlets: Iterable[Outlet], total_inflow_ml_s: float, *,
@@ -75,7 +60,7 @@ def territory_flows(outlets: Iterable[Outlet], total_inflow_ml_s: float, *,
         wsum = sum(w for w, _ in qp)
         rows.append({"territory": name, "n_outlets": len(mine), "q_mean_ml_s": q,
                      "share": q / total_inflow_ml_s if total_inflow_ml_s else float("nan"),
-                     "zarrinkoob_share": anatomy.TERRITORY_SHARES.get(name, float("nan")),
+                     "zarrinkoob_share": population.TERRITORY_SHARES.get(name, float("nan")),
                      "p_outlet_mmHg": sum(w * p for w, p in qp) / wsum if qp and wsum else float("nan")})
     return pd.DataFrame(rows)
 

@@ -551,7 +551,7 @@ def territory_summary(shares, vessel_values, path: Path, *, reference: dict, dis
     and mean flow per territory.
 
     shares: rows (scenario, territory, share) of analysis/territories.csv for the scenarios drawn;
-    reference: territory -> published share (anatomy.TERRITORY_SHARES); vessel_values: rows (territory,
+    reference: territory -> published share (physiology/population.py TERRITORY_SHARES); vessel_values: rows (territory,
     p_mean_mmHg, q_mean_ml_s) of one scenario, one per vessel (box plots over the vessels)."""
     terr = list(dict.fromkeys(shares["territory"]))
     scen = list(dict.fromkeys(shares["scenario"]))

@@ -23,10 +23,12 @@ import pandas as pd
 import yaml
 
 from .. import anatomy, provenance
+from ..physiology import population
 from ..analysis.impedance import outlet_impedances
 from ..analysis.metrics import LOWEST_PLAUSIBLE_MMHG, METRICS
 from ..analysis.tables import analyse_patient, flow_change_vs_control, scenario_order
-from ..analysis.territories import OTHER, TERRITORY_COLUMNS, territory_table, vessel_territories
+from ..analysis.territories import OTHER, TERRITORY_COLUMNS, territory_table
+from ..anatomy import vessel_territories
 from ..errors import CowError, InputError
 from ..io.analysis_files import read_metrics
 from ..io.atomic import atomic_dir, atomic_write_text
@@ -225,7 +227,7 @@ def make_figures(patient_results: Path, records, metrics, wia_series: dict, fig_
                f"territory in {control.scenario} (boxes: quartiles and median; whiskers: 1.5 interquartile ranges; "
                "the number of vessels under each name).") + partial + first_four,
             figures.territory_summary(t[t["scenario"].isin(drawn)], vessel_values, fig_dir / "territories.png",
-                                      reference=anatomy.TERRITORY_SHARES, distributions=not sel.is_whole)))
+                                      reference=population.TERRITORY_SHARES, distributions=not sel.is_whole)))
     out.append(Figure("positions", f"Pressure and flow along each vessel ({control.scenario})",
                       "Inlet, midpoint and outlet of every drawn vessel over the last cycle of the control scenario "
                       "(thesis figures 5.3-5.9)." + note,
