@@ -43,6 +43,7 @@ import networkx as nx
 import numpy as np
 
 from ..anatomy import TERRITORIES
+from ..anatomy.variant import UNNAMED_CIRCLE_LABEL
 from ..errors import InputError
 from ..io.swc import SwcTree
 from .radius_qc import check as check_radii
@@ -61,7 +62,9 @@ MIN_FIT_SAMPLES = 4
 DUPLICATE_MM = 1e-3
 #: Huber's constant (95 % efficiency for normal errors)
 HUBER_C = 1.345
-CODE0_LABEL = "CoW"
+#: the label of the other code-0 vessels (the circle and the cerebellar branches): no segment names, which the
+#: circle's variant (anatomy/variant.py) must know to leave absences unassessed
+CODE0_LABEL = UNNAMED_CIRCLE_LABEL
 
 
 @dataclass
