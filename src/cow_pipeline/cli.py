@@ -25,10 +25,11 @@ from .errors import CowError, InputError
 from .geometry import run_geometry
 from .io.analysis_files import write_analysis
 from .io.network_json import read_network, read_network_spec
+from .io.variant_json import read_variant
 from .io.vtk_network import SERIES_EVERY
 from .openbf_export import export_openbf
 from .io.atomic import atomic_dir, atomic_write_text
-from .layout import CALIBRATION_FILE, ResultsLayout
+from .layout import CALIBRATION_FILE, VARIANT_FILE, ResultsLayout
 from .new_patient import new_patient
 from .patient_folder import check_patient, provenance_json
 from .report.cohort import build_cohort, patient_status
@@ -130,8 +131,10 @@ def cmd_geometry(args) -> Done:
     except ModuleNotFoundError as e:  # the geometry extras (vtk, vmtk, SimpleITK) are not installed
         raise InputError(f"the geometry stage is not available ({e})", source=args.input) from None
     names = [v["name"] for v in json.loads((Path(args.out) / "network.json").read_text())["vessels"]]
-    return Done(f"{args.input}: {len(names)} vessels ({', '.join(names)}); wrote {args.out}/network.json, vessels.csv"
-                + (" and qc.png" if (Path(args.out) / "qc.png").is_file() else ""))
+    variant = read_variant(Path(args.out) / VARIANT_FILE)
+    wrote = f"{args.out}/network.json, vessels.csv, {VARIANT_FILE}"
+    return Done(f"{args.input}: {len(names)} vessels ({', '.join(names)}); wrote {wrote}"
+                + (" and qc.png" if (Path(args.out) / "qc.png").is_file() else "") + f"; {variant.line}")
 
 
 def cmd_new_patient(args) -> Done:

@@ -7,7 +7,7 @@ stage's job removes when it starts (the same patient's outputs of the later stag
 
     results/<patient>/
         provenance.json                       check
-        geometry/{network.json, vessels.csv, qc.png}      geometry (segmentation patients only)
+        geometry/{network.json, vessels.csv, variant.json, qc.png}      geometry (segmentation patients only)
         calibration/calibration.json          calibrate (patients with a calibrate: block only)
         cases/<scenario>.json                 cases
         sim/<scenario>/{waveforms.csv, summary.json, fields.npz, case.json, network.vtp}, sim/batch_<k>.json   simulate
@@ -31,6 +31,8 @@ STAGES = ("check", "geometry", "calibrate", "cases", "simulate", "analyse", "rep
 COHORT = "cohort"
 #: the calibrate stage's record in its folder (calibration.py)
 CALIBRATION_FILE = "calibration.json"
+#: the geometry stage's circle-of-Willis variant in its folder (anatomy/variant.py, io/variant_json.py)
+VARIANT_FILE = "variant.json"
 
 
 @dataclass(frozen=True)
@@ -76,6 +78,11 @@ class ResultsLayout:
     @property
     def geometry_vessels(self) -> Path:
         return self.geometry_dir / "vessels.csv"
+
+    @property
+    def geometry_variant(self) -> Path:
+        """The circle of Willis's variant in TopCoW's schema (io/variant_json.read_variant reads it)."""
+        return self.geometry_dir / VARIANT_FILE
 
     @property
     def geometry_qc(self) -> Path:

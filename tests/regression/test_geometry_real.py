@@ -21,9 +21,11 @@ import SimpleITK as sitk  # noqa: E402
 from scipy import ndimage  # noqa: E402
 
 from cow_pipeline.anatomy import TOPCOW_LABELS  # noqa: E402
+from cow_pipeline.anatomy.variant import variant_of_network  # noqa: E402
 from cow_pipeline.geometry import pipeline, run_geometry  # noqa: E402
 from cow_pipeline.io.labelmap import read_labelmap  # noqa: E402
 from cow_pipeline.io.network_json import read_network_spec  # noqa: E402
+from cow_pipeline.io.variant_json import read_variant  # noqa: E402
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "geometry"
 TOPCOW = DATA / "topcow_ct_roi_003.nii.gz"
@@ -140,8 +142,16 @@ def test_topcow_radii_physiological(topcow):
 
 
 def test_topcow_run_geometry_writes_contract(tmp_path):
+    """network.json, vessels.csv, qc.png and variant.json: the circle's variant from the label map is
+    TopCoW's ground truth for case 003 (test_assets/edg_metrics/topcow_ct_003.yml: no left A1), and the
+    traced network's vessels give the same entries."""
     out = tmp_path / "geometry"
     run_geometry(TOPCOW, out)
+    variant = read_variant(out / "variant.json")
+    assert (variant.source, variant.anterior_variant, variant.posterior_variant) == (
+        "labelmap", "Var_Ant_0_1_0_1", "Var_Pos_1_1_1_1")
+    assert variant.description == "no left A1"
+    assert variant_of_network(read_network_spec(out / "network.json").vessels).entries == variant.entries
     net = json.loads((out / "network.json").read_text())
     assert {n["kind"] for n in net["nodes"]} == {"inlet", "outlet", "junction"}
     for v in net["vessels"]:

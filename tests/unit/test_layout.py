@@ -25,7 +25,8 @@ def documented_paths() -> dict[str, str]:
 def test_every_documented_path_is_the_layouts():
     made = {
         "provenance.json": P.provenance, "geometry/network.json": P.geometry_network,
-        "geometry/vessels.csv": P.geometry_vessels, "geometry/qc.png": P.geometry_qc,
+        "geometry/vessels.csv": P.geometry_vessels, "geometry/variant.json": P.geometry_variant,
+        "geometry/qc.png": P.geometry_qc,
         "calibration/calibration.json": P.calibration,
         "cases/<scenario>.json": P.case_file("<scenario>"),
         "sim/<scenario>/waveforms.csv": P.scenario_dir("<scenario>") / "waveforms.csv",

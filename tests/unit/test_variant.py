@@ -9,19 +9,23 @@ Every expected vector is the construction's own: a segment removed is a 0 at its
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from cow_pipeline.anatomy.variant import (ANTERIOR, POSTERIOR, CircleVariant, variant_of_labelmap,
                                           variant_of_network)
+from cow_pipeline.cli import main
 from cow_pipeline.errors import InputError
+from cow_pipeline.geometry import run_geometry
 from cow_pipeline.geometry.swc import from_swc
 from cow_pipeline.io.labelmap import read_labelmap
 from cow_pipeline.io.network_json import read_network_spec
 from cow_pipeline.io.swc import read_swc
 from cow_pipeline.io.variant_json import read_variant, write_variant
 from cow_pipeline.io.vessel_table import VesselSpec
+from cow_pipeline.layout import ResultsLayout
 from tests.conftest import PATIENTS, ROOT
 
 GEOMETRY = ROOT / "tests" / "data" / "geometry"
@@ -322,3 +326,30 @@ def test_not_json_is_refused_naming_the_file(tmp_path):
     assert e.value.source == str(p)
     with pytest.raises(InputError, match="file not found"):
         read_variant(tmp_path / "missing.json")
+
+
+# ---------------------------------------------------------------------------- the geometry stage
+def test_geometry_stage_writes_variant_json_and_names_it(tmp_path, capsys):
+    """A vessel table through `cow-pipeline geometry`: variant.json beside network.json (the results
+    layout's geometry_variant), its line in the stage's output."""
+    out = ResultsLayout(tmp_path / "p").geometry_dir
+    assert main(["geometry", str(PATIENTS / "kang2023_three_daughter" / "vessels.csv"), "--out", str(out)]) == 0
+    line = capsys.readouterr().out.strip()
+    variant = read_variant(ResultsLayout(tmp_path / "p").geometry_variant)
+    assert set(variant.entries.values()) == {None} and variant.source == "network"
+    assert "variant.json" in line and line.endswith("; " + variant.line)
+    assert sorted(p.name for p in out.iterdir()) == ["network.json", "qc.png", "variant.json", "vessels.csv"]
+
+
+def test_geometry_stage_variant_of_a_network_json(tmp_path):
+    """network.json as input: the variant of its vessels (here the complete synthetic circle)."""
+    vessels = [{"name": v.name, "label": v.label, "from": v.from_node, "to": v.to_node, "length_mm": v.length_mm,
+                "r_proximal_mm": v.r_proximal_mm} for v in circle_network()]
+    nodes = sorted({n for v in vessels for n in (v["from"], v["to"])})
+    degree = {n: sum(n in (v["from"], v["to"]) for v in vessels) for n in nodes}
+    kind = {n: "junction" if degree[n] > 1 else ("inlet" if n.endswith("_in") else "outlet") for n in nodes}
+    src = tmp_path / "network.json"
+    src.write_text(json.dumps({"nodes": [{"id": n, "kind": kind[n]} for n in nodes], "vessels": vessels}))
+    run_geometry(src, tmp_path / "g", qc=False)
+    v = read_variant(Path(tmp_path / "g" / "variant.json"))
+    assert vector(v) == ([1, 1, 1, 1], [1, 1, 1, 1]) and v.description == "complete circle; a third A2"

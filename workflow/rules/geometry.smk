@@ -1,4 +1,4 @@
-# geometry: a patient's segmentation -> results/<patient>/geometry/{network.json, vessels.csv, qc.png}.
+# geometry: a patient's segmentation -> results/<patient>/geometry/{network.json, vessels.csv, variant.json, qc.png}.
 # The input is patient.yaml's `geometry:` file, else the one label map / surface / centerline file in
 # the patient's folder (a folder may hold only a segmentation and a README, like the TopCoW demo).
 # Patients with a vessel_table (or network_json) skip this stage. Helpers come from common.smk.
@@ -11,6 +11,7 @@ rule geometry:
     output:
         network=path_str(PATTERN.geometry_network),
         vessels=path_str(PATTERN.geometry_vessels),
+        variant=path_str(PATTERN.geometry_variant),
         qc=path_str(PATTERN.geometry_qc),
     conda:
         "../envs/cow_pipeline.yaml"

@@ -1,29 +1,35 @@
 """Geometry stage: a patient's segmentation (label map, surface) or centerlines -> labelled vessel network.
 
-``run_geometry(input, out_dir)`` writes ``network.json``, ``vessels.csv`` and ``qc.png`` into out_dir
-(docs/contracts.md). Everything is computed before anything is written, and each file is written to a
-temporary name and renamed, so bad input leaves no partial output. See docs/geometry.md.
+``run_geometry(input, out_dir)`` writes ``network.json``, ``vessels.csv``, ``variant.json`` (the circle's
+variant in TopCoW's schema, anatomy/variant.py) and ``qc.png`` into out_dir (docs/contracts.md).
+Everything is computed before anything is written, and each file is written to a temporary name and
+renamed, so bad input leaves no partial output. See docs/geometry.md.
 """
 
 from __future__ import annotations
 
 import warnings
 from pathlib import Path
+from typing import NamedTuple
 
+from ..anatomy.variant import CircleVariant, variant_of_labelmap, variant_of_network
 from ..errors import InputError
 from ..io.centerlines import read_centerline_polydata, read_markups_curves, read_properties_table
 from ..io.labelmap import is_labelmap_path, read_labelmap
 from ..io.network_json import network_dict, read_network, read_network_spec, write_network
 from ..io.surface import read_surface
 from ..io.swc import read_swc
+from ..io.variant_json import write_variant
+from ..io.vessel_table import NetworkSpec
 from ..io.yamlfile import read_yaml
+from ..layout import VARIANT_FILE
 from ..params import Param, parse_block
 from . import pipeline
 from .qc import network_schematic_png, render_qc
 from .records import MeasuredNetwork, quiet_vtk
 from .swc import from_swc, qc_png
 
-__all__ = ["run_geometry", "extract"]
+__all__ = ["run_geometry", "extract", "extract_all", "Extraction"]
 
 #: patient.yaml `geometry_options` (docs/geometry.md); written under `geometry:` itself, `input` names the file
 GEOMETRY_OPTIONS_SPEC = (
@@ -81,40 +87,64 @@ def _is_table(path: Path) -> str | None:
                      source=str(path))
 
 
+class Extraction(NamedTuple):
+    """What the geometry stage computes from an input before it writes anything: the network dict
+    (network.json's content), the MeasuredNetwork (None for an input that is a network already:
+    network.json, a vessel table, a Slicer properties table) and the circle's variant."""
+
+    network: dict
+    measured: MeasuredNetwork | None
+    variant: CircleVariant
+
+
 def extract(input_path, *, patient_yaml=None) -> tuple[dict, MeasuredNetwork | None]:
     """Read any accepted input and return (network dict, the MeasuredNetwork, or None for an input that
     is a network already: network.json, a vessel table, a Slicer properties table)."""
+    found = extract_all(input_path, patient_yaml=patient_yaml)
+    return found.network, found.measured
+
+
+def extract_all(input_path, *, patient_yaml=None) -> Extraction:
+    """`extract` with the circle's variant: TopCoW's criteria on the voxels of a label map
+    (variant_of_labelmap), on the vessels of the extracted network for every other input
+    (variant_of_network)."""
     quiet_vtk()
     path = Path(input_path)
     cfg = _read_patient(patient_yaml)
     if not path.exists():
         raise InputError("file not found", source=str(path))
     name = path.name.lower()
-    res = None
+    res = variant = None
     if path.is_dir() or name.endswith(".mrk.json"):
         paths = read_markups_curves(path)
         res = pipeline.from_centerlines(paths, source=str(path), src_tag="slicer_curves", cfg=cfg)
     elif is_labelmap_path(path):
-        res = pipeline.from_labelmap(read_labelmap(path), cfg=cfg)
+        lm = read_labelmap(path)
+        variant = variant_of_labelmap(lm.labels)
+        res = pipeline.from_labelmap(lm, cfg=cfg)
     elif name.endswith(".swc"):
         res = from_swc(read_swc(path), cfg=cfg)
     elif name.endswith(".json"):
-        return read_network(path), None
+        net = read_network(path)
     elif (kind := _is_table(path)) is not None:
         if kind == "slicer_table":
-            return read_properties_table(path), None
-        nodes, vessels = read_network_spec(path, kind="vessel_table").network_rows()
-        return network_dict(nodes, vessels, source=path.name), None
+            net = read_properties_table(path)
+        else:
+            nodes, vessels = read_network_spec(path, kind="vessel_table").network_rows()
+            net = network_dict(nodes, vessels, source=path.name)
     elif path.suffix.lower() in (".vtp", ".vtk") and _has_lines_only(path):
         paths = read_centerline_polydata(path)
         res = pipeline.from_centerlines(paths, source=str(path), src_tag="centerlines", cfg=cfg)
     else:
         surf = read_surface(path)
         res = pipeline.from_surface(surf, source=str(path), cfg=cfg)
-    net = network_dict(res.node_rows(), res.vessel_rows(), source=path.name, warnings=res.warnings,
-                       patient=cfg.get("patient"),
-                       coordinates=res.info.get("coordinates", "LPS mm"), frame=res.info.get("frame"))
-    return net, res
+    if res is not None:
+        net = network_dict(res.node_rows(), res.vessel_rows(), source=path.name, warnings=res.warnings,
+                           patient=cfg.get("patient"),
+                           coordinates=res.info.get("coordinates", "LPS mm"), frame=res.info.get("frame"))
+    if variant is None:
+        variant = variant_of_network(NetworkSpec.from_network_dict(net, source=path.name).vessels)
+    return Extraction(net, res, variant)
 
 
 def _has_lines_only(path: Path) -> bool:
@@ -132,7 +162,7 @@ def _has_lines_only(path: Path) -> bool:
 def run_geometry(input_path, out_dir, *, patient_yaml=None, qc: bool = True) -> None:
     """The `cow-pipeline geometry INPUT --out DIR` stage. Raises InputError for bad input (nothing written)."""
     out_dir = Path(out_dir)
-    net, res = extract(input_path, patient_yaml=patient_yaml)
+    net, res, variant = extract_all(input_path, patient_yaml=patient_yaml)
     png_problem = None
     if qc:
         _mk(out_dir)
@@ -145,6 +175,7 @@ def run_geometry(input_path, out_dir, *, patient_yaml=None, qc: bool = True) -> 
     if png_problem:
         warnings.warn(f"{out_dir / 'qc.png'}: {png_problem}; the network is written without it", stacklevel=2)
         net.setdefault("warnings", []).append(png_problem)
+    write_variant(variant, out_dir / VARIANT_FILE)
     write_network(net, out_dir)
 
 
