@@ -68,7 +68,7 @@ def build_cohort(workdir: Path, n_patients: int, n_scenarios: int) -> list[str]:
     for pid in ids:
         folder = workdir / "patients" / pid
         folder.mkdir(parents=True)
-        for f in (base["geometry"], "inflow_ica.csv"):
+        for f in [base["geometry"]] + [f.name for f in SOURCE.glob("*.csv")]:  # the segmentation and any table
             shutil.copy(SOURCE / f, folder / f)
         (folder / "patient.yaml").write_text(yaml.safe_dump({**base, "patient": pid, "scenarios": scenarios},
                                                             sort_keys=False))

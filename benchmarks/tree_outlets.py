@@ -7,7 +7,7 @@ Pairs (each the same network, the outlets' Z(0) equal):
   Table 5.1) against trees_mca_stenosis_00 (trees with Z(0) = R1 + R2);
 * TopCoW MRA 003 (data/patients/topcow_mr_roi_003): its geometry stage run here into a temporary folder,
   the baseline scenario (automatic Windkessels) against the same with a tree at every outlet, each built
-  in memory as `outlets_auto: {kind: structured_tree}` builds it (cases._auto_tree: rooted at the outlet
+  in memory as `outlets_auto: {kind: structured_tree}` builds it (boundaries/outlets.py auto_tree: rooted at the outlet
   vessel's radius, Z(0) = the Windkessel's R1 + R2).
 
 For each run: the timed cycles (after one untimed cycle: compilation, warm caches) with no field storage,
@@ -30,7 +30,8 @@ from pathlib import Path
 
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
-from cow_pipeline.cases import _auto_tree, build_cases  # noqa: E402
+from cow_pipeline.boundaries.outlets import auto_tree  # noqa: E402
+from cow_pipeline.cases import build_cases  # noqa: E402
 from cow_pipeline.geometry import run_geometry  # noqa: E402
 from cow_pipeline.io.network_json import read_network_spec  # noqa: E402
 from cow_pipeline.physics.boundary import Windkessel3  # noqa: E402
@@ -46,7 +47,7 @@ def thesis_pair():
 
 def with_trees(case):
     """The case with each Windkessel outlet replaced by a structured tree of the same Z(0) (R1 + R2), rooted at
-    the radius of its vessel's end (cases._auto_tree, as `outlets_auto: {kind: structured_tree}` does)."""
+    the radius of its vessel's end (boundaries/outlets.py auto_tree, as `outlets_auto: {kind: structured_tree}` does)."""
     inc = case.network.incidence()
     blood = case.blood
     out = []
@@ -55,7 +56,7 @@ def with_trees(case):
             vi, e = inc[b.node][0]
             v = case.network.vessels[vi]
             r_root = float(v.r0_cm(v.length_cm if e == 1 else 0.0))
-            b = _auto_tree(b.node, r_root, b.R1_dyn_s_cm5 + b.R2_dyn_s_cm5, b.p_out_dyn_cm2, {}, blood=blood,
+            b = auto_tree(b.node, r_root, b.R1_dyn_s_cm5 + b.R2_dyn_s_cm5, b.p_out_dyn_cm2, {}, blood=blood,
                            src=str(case.source))
         out.append(b)
     return case.with_changes(boundaries=tuple(out))

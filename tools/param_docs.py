@@ -5,12 +5,12 @@ from cow_pipeline.cases import ALL_SPECS
 from cow_pipeline.geometry import GEOMETRY_OPTIONS_SPEC
 from cow_pipeline.network import BLOOD_SPEC, FRICTION_SPEC, VESSEL_SPEC, WALL_SPEC
 from cow_pipeline.params import spec_table
-from cow_pipeline.physics.boundary import RESISTANCE_SPEC, WINDKESSEL_SPEC
+from cow_pipeline.physics.boundary import RESISTANCE_SPEC, SOURCE_SPEC, WINDKESSEL_SPEC
 from cow_pipeline.settings import SOLVER_SPEC
 
 blocks = {"solver": SOLVER_SPEC, "blood": BLOOD_SPEC, "wall": WALL_SPEC, "friction": FRICTION_SPEC,
           "vessel (case file)": VESSEL_SPEC, "windkessel3 (case file)": WINDKESSEL_SPEC,
-          "resistance (case file)": RESISTANCE_SPEC,
+          "resistance (case file)": RESISTANCE_SPEC, "pressure_source (case file)": SOURCE_SPEC,
           **{f"{k} (patient.yaml)": v for k, v in ALL_SPECS.items()},
           "geometry_options (patient.yaml, the geometry stage)": GEOMETRY_OPTIONS_SPEC,
           "calibrate (patient.yaml)": CALIBRATE_SPEC, "calibrate target (patient.yaml)": TARGET_SPEC,

@@ -4,7 +4,7 @@ The block names targets (a mean, systolic or diastolic pressure at a vessel's mi
 vessel's mean flow; the flow share of a vessel, of the outlets of a label or of a territory), each with a
 tolerance, and the parameters the calibration may move (factors on the total resistance of one outlet,
 of each outlet, of a label's, a territory's or all outlets; on the compliance of such a group; on the
-inflow: outlet_factors.py says what a factor does to each outlet model). It runs on one scenario, the
+inflow: boundaries/factors.py says what a factor does to each outlet model). It runs on one scenario, the
 control (`calibrate.scenario`, default the first), and its factors then apply to the patient's outlets in
 every scenario and sweep (cases.build_cases, `calibration=`), which differ only by their own changes.
 
@@ -47,7 +47,7 @@ from .analysis.metrics import midpoint_statistics
 from .anatomy import vessel_territories
 from .cases import build_cases, load_patient
 from .errors import InputError
-from .outlet_factors import COMPLIANCE_KINDS, RESISTANCE_KINDS, scaled_boundaries
+from .boundaries.factors import COMPLIANCE_KINDS, RESISTANCE_KINDS, scaled_boundaries
 from .params import Param, parse_block
 from .physics.boundary import FlowInlet
 from .solver import simulate
@@ -242,7 +242,8 @@ def _parameters(i, raw, case, src) -> list[Parameter]:
                              "accepted: kind and the limits",
                              source=src, field=f"{block}.{extra[0]}")
         if not any(isinstance(b, FlowInlet) for b in case.boundaries):
-            raise InputError("the case has no flow inlet to scale; accepted: resistance or compliance", source=src,
+            raise InputError("the case has no flow inlet to scale (with demand: the inlets are pressure sources, whose "
+                             "flow follows from the outlets); accepted: resistance or compliance", source=src,
                              field=f"{block}.kind")
         return [Parameter("inflow scale", block, "inflow_scale", (), d["lower"], d["upper"])]
     name, nodes = _group(d, case, src, block)
@@ -335,8 +336,10 @@ def case_at(prob: Problem, theta):
     return prob.case.with_changes(boundaries=scaled_boundaries(prob.case.boundaries, f, s))
 
 
-def _total_inflow(case) -> float:
-    return float(sum(b.mean_flow() for b in case.boundaries if isinstance(b, FlowInlet)))
+def _total_inflow(case, outflow_at) -> float:
+    """The mean flow in at every inlet of `case` (flow inlets and pressure sources), from `outflow_at(node)`,
+    the mean outflow at a boundary node (negative where blood enters): of the linear model or a simulation."""
+    return float(-sum(outflow_at(b.node) for b in case.inlets))
 
 
 def _outflow_linear(case, q_mean, node) -> float:
@@ -362,7 +365,7 @@ def linear_values(prob: Problem, theta) -> np.ndarray:
             pulse[k] = p
     prob.linear_evaluations += 1
     names = [v.name for v in case.network.vessels]
-    q_in = _total_inflow(case)
+    q_in = _total_inflow(case, lambda n: _outflow_linear(case, q_mean, n))
     out = []
     for k, t in enumerate(prob.targets):
         if t.quantity == "p_mean_mmHg":
@@ -383,7 +386,7 @@ def simulated_values(prob: Problem, result) -> np.ndarray:
     """The targets' values from a full simulation (the midpoint statistics of summary.json; a node's
     pressure at the end of its first vessel; outlets' mean outflow from the boundaries)."""
     case = result.case
-    q_in = _total_inflow(case)
+    q_in = _total_inflow(case, lambda n: result.boundary_mean_flow[n])
     inc = case.network.incidence()
     out = []
     for t in prob.targets:

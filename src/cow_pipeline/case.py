@@ -5,7 +5,8 @@ Case files are JSON (``format: cow_pipeline.case/1``), CGS units with the unit i
     {"format": "cow_pipeline.case/1", "name": "...",
      "blood": {...}, "wall": {...}, "friction": {...},        # defaults for every vessel
      "vessels": [{"name", "from", "to", "length_cm", "r_proximal_cm", "r_distal_cm", ...}],
-     "boundaries": [{"kind": "flow"|"pressure"|"windkessel3"|"resistance", "node": ...}],
+     "boundaries": [{"kind": "flow"|"pressure"|"pressure_source"|"closed"|"windkessel3"|"resistance"|
+                     "structured_tree", "node": ...}],
      "solver": {...}, "metadata": {...}}
 
 The scenario a case belongs to (the cases stage's `patient.yaml` scenario or sweep name) is the typed
@@ -24,7 +25,7 @@ from typing import Any
 from .errors import InputError
 from .network import Blood, Friction, Network, Vessel, Wall
 from .params import Param, parse_block
-from .physics.boundary import FlowInlet, PressureBoundary, boundary_from_dict
+from .physics.boundary import ClosedEnd, FlowInlet, PressureBoundary, PressureSource, boundary_from_dict
 from .settings import SolverSettings
 
 CASE_FORMAT = "cow_pipeline.case/1"
@@ -60,12 +61,26 @@ class Case:
     # ---- derived ------------------------------------------------------------------------------
     @property
     def inlets(self):
-        return [b for b in self.boundaries if isinstance(b, FlowInlet)]
+        """The boundaries where blood enters: prescribed inflows, pressure sources, and prescribed pressures at
+        a node where their vessel starts (a prescribed pressure where a vessel ends is an outlet)."""
+        starts = {v.from_node for v in self.network.vessels}
+        return [b for b in self.boundaries if isinstance(b, (FlowInlet, PressureSource))
+                or (isinstance(b, PressureBoundary) and b.node in starts)]
+
+    @property
+    def outlets(self):
+        """The boundaries where blood leaves: every boundary but the inlets and the closed ends."""
+        inlets = {b.node for b in self.inlets}
+        return [b for b in self.boundaries if b.node not in inlets and not isinstance(b, ClosedEnd)]
 
     @property
     def period_s(self) -> float:
-        periods = {round(b.waveform.period_s, 12) for b in self.boundaries if hasattr(b, "waveform")
-                   and not (b.waveform.kind == "fourier" and len(b.waveform.a) == 1)}
+        """The period of the prescribed waveforms (a constant's counts only where every one is constant: the
+        friction's boundary layer and the harmonics depend on it); 1 s where none gives one."""
+        waves = [b.waveform for b in self.boundaries if hasattr(b, "waveform") and not isinstance(b, ClosedEnd)]
+        periods = {round(w.period_s, 12) for w in waves if not (w.kind == "fourier" and len(w.a) == 1)}
+        if not periods:
+            periods = {round(w.period_s, 12) for w in waves} if len({w.period_s for w in waves}) == 1 else set()
         if not periods:
             return 1.0
         if len(periods) > 1:
@@ -112,7 +127,8 @@ class Case:
                 vname = vessels[ends[0][0]].name
                 raise InputError(
                     f"node '{n}' (the {'start' if ends[0][1] == 0 else 'end'} of vessel '{vname}') is a boundary "
-                    "but has no boundary condition; accepted: flow, pressure, windkessel3, resistance",
+                    "but has no boundary condition; accepted: flow, pressure, pressure_source, closed, windkessel3, "
+                    "resistance, structured_tree",
                     source=src, field="boundaries")
             if len(ends) > 1 and n in bnodes:
                 raise InputError(f"node '{n}' joins {len(ends)} vessels; boundary conditions go on nodes with "
@@ -125,17 +141,17 @@ class Case:
                     raise InputError(f"a stenosis at the '{s.at}' of vessel '{v.name}' sits on a prescribed-flow "
                                      "inlet, where it cannot change the flow; use at: interior",
                                      source=src, field=f"vessels[{v.name}].stenoses")
-        flow_inlets = [b for b in self.boundaries if isinstance(b, FlowInlet)]
+        flow_inlets = [b for b in self.boundaries if isinstance(b, (FlowInlet, PressureSource))]
         press = [b for b in self.boundaries if isinstance(b, PressureBoundary)]
         if not flow_inlets and not press:
-            raise InputError("the case has no inlet (a 'flow' or 'pressure' boundary)", source=src,
+            raise InputError("the case has no inlet (a 'flow', 'pressure_source' or 'pressure' boundary)", source=src,
                              field="boundaries")
         # every node reached from a prescribed boundary (undirected)
         adj: dict[str, set] = {n: set() for n in inc}
         for v in vessels:
             adj[v.from_node].add(v.to_node)
             adj[v.to_node].add(v.from_node)
-        seeds = [b.node for b in flow_inlets] or [b.node for b in press]
+        seeds = [b.node for b in flow_inlets + press]  # a separate system may be held by a pressure alone
         seen, stack = set(seeds), list(seeds)
         while stack:
             for m in adj[stack.pop()]:

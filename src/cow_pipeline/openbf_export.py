@@ -28,8 +28,8 @@ import numpy as np
 
 from .errors import InputError
 from .network import Wall
-from .physics.boundary import (BoundaryContext, FlowInlet, PressureBoundary, ResistanceOutlet,
-                                StructuredTreeOutlet, Windkessel3)
+from .physics.boundary import (BoundaryContext, ClosedEnd, FlowInlet, PressureBoundary, PressureSource,
+                                ResistanceOutlet, StructuredTreeOutlet, Windkessel3)
 from .physics.wall import characteristic_impedance
 from .settings import SolverSettings
 from .solver.grid import vessel_cells
@@ -133,6 +133,10 @@ def _inlet(case, model: OpenBFModel):
         if isinstance(b, PressureBoundary) and not _is_pext_outlet(case, b):
             model.impossible.append(f"the pressure boundary at node '{b.node}' (openBF prescribes a flow at its "
                                     "inlet and a pressure only as Rt = -1 at an outlet, equal to the vessel's Pext)")
+    for b in case.boundaries:
+        if isinstance(b, PressureSource):
+            model.impossible.append(f"the pressure source at node '{b.node}' (openBF prescribes the flow at its one "
+                                    "inlet; a patient with demand: has a source at every inlet)")
     if len(flows) != 1:
         model.impossible.append(f"{len(flows)} flow inlets (openBF has exactly one, node {INLET_NODE})")
         return flows[0] if flows else None
@@ -315,7 +319,12 @@ def _outlet(case, v, piece: dict, b, ctx, model: OpenBFModel) -> dict:
         return {"Rt": (b.R_dyn_s_cm5 - z0) / (b.R_dyn_s_cm5 + z0)}
     if isinstance(b, PressureBoundary) and _is_pext_outlet(case, b):
         return {"Rt": -1.0}
-    return {}  # a flow or other inlet at an outlet end: reported as impossible by _inlet
+    if isinstance(b, ClosedEnd):  # openBF's reflection coefficient 1: the incoming wave mirrors, no flow
+        return {"Rt": 1.0}
+    if not isinstance(b, (FlowInlet, PressureBoundary)):  # a flow or pressure at an outlet end: _inlet says so
+        model.impossible.append(f"the {b.kind} boundary at node '{b.node}' (openBF's outlets are Windkessels and "
+                                "reflection coefficients)")
+    return {}
 
 
 def tree_windkessel(tree, inflow, ctx) -> tuple[float, float, float]:

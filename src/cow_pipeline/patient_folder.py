@@ -17,7 +17,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from . import provenance
-from .cases import build_cases, load_patient, read_waveform_csv
+from .boundaries.demand import read_demand
+from .cases import build_cases, load_patient
+from .io.waveform_csv import read_flow_csv
 from .errors import InputError
 from .io.yamlfile import read_yaml
 from .sweeps import sweep_scenario_names
@@ -169,7 +171,9 @@ def check_patient(folder) -> PatientPlan:
                              source=str(plan.network_file))
         for i, inlet in enumerate(plan.raw.get("inlets") or []):
             if isinstance(inlet, dict) and inlet.get("waveform_csv"):
-                read_waveform_csv(plan.folder / inlet["waveform_csv"], inlet.get("period_s"))
+                read_flow_csv(plan.folder / inlet["waveform_csv"], inlet.get("period_s"))
+        if plan.raw.get("demand") is not None:  # its values and its waveform, before the geometry stage runs
+            read_demand(plan.raw["demand"], base=plan.folder, src=src)
     else:
         built = [c.scenario for c in build_cases(plan.folder / PATIENT_FILE)]
         if tuple(built) != plan.scenarios:

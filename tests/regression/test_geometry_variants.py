@@ -24,12 +24,13 @@ from scipy import ndimage  # noqa: E402
 
 from cow_pipeline.anatomy import TOPCOW_LABELS  # noqa: E402
 from cow_pipeline.cases import build_cases  # noqa: E402
-from cow_pipeline.errors import InputError  # noqa: E402
 from cow_pipeline.geometry import pipeline  # noqa: E402
 from cow_pipeline.io.labelmap import LabelMap, read_labelmap  # noqa: E402
 from cow_pipeline.io.network_json import network_dict  # noqa: E402
 from cow_pipeline.io.vessel_table import NetworkSpec  # noqa: E402
-from cow_pipeline.physics.boundary import FlowInlet  # noqa: E402
+from cow_pipeline.boundaries.ends import systems  # noqa: E402
+from cow_pipeline.physics.boundary import PressureSource  # noqa: E402
+from cow_pipeline.solver.start import mean_flow  # noqa: E402
 
 from tests.conftest import PATIENTS  # noqa: E402
 
@@ -247,40 +248,55 @@ def test_variant_anatomy(maps, variant):
         check_bundled_set_up_runs(which, net)
 
 
-# variants with a separate system whose inlet has no inlet label (R-ICA, L-ICA, BA): the distal L-MCA piece;
-# the CT patient's left ACA (it has no left A1) cut off by a missing AComm; the right A2 cut off by a missing
-# right A1. Where their blood comes from is not in the image: the set-up must say (test below)
-NO_INLET_LABEL = {"mr_l_mca_in_two": "L-MCA", "ct_no_acomm": "L-ACA", "ct_no_r_a1": "R-A2"}
+# variants with a separate system that no inflow trunk (R-ICA, L-ICA, BA) feeds: the distal L-MCA piece;
+# the CT patient's left ACA (it has no left A1) cut off by a missing AComm; the anterior complex cut off by a
+# missing right A1 (the CT has no left A1). Where their blood comes from is not in the image: the set-up must
+# say so and carry no flow there (test below)
+NO_INLET_LABEL = {"mr_l_mca_in_two": "L-MCA-2", "ct_no_acomm": "L-ACA", "ct_no_r_a1": "R-A2"}
 
 
-# the bundled TopCoW patients' set-up, as written, with no edit: inlets named by label (issue 13: a new
-# TopCoW patient used to stop at `cases` because inlets had to name pieces such as R-ICA-1)
+# the bundled TopCoW patients' set-up, as written, with no edit: flows that follow territory demand
 BUNDLED = {"ct": PATIENTS / "topcow_ct_roi_003" / "patient.yaml", "mr": PATIENTS / "topcow_mr_roi_003" / "patient.yaml"}
-BUNDLED_MEAN_ML_S = {"R-ICA": 5.18, "L-ICA": 5.06, "BA": 2.77}  # the yaml's Tanaka et al. 2006 means
 
 
 def check_bundled_set_up_runs(which, net):
-    """Every inlet node of every system gets the inflow of its label, as the bundled yaml gives it."""
-    cases = build_cases(BUNDLED[which], network_spec=NetworkSpec.from_network_dict(net))
+    """Every inlet of an inflow trunk is a pressure source; in every separate system the sources' inflow (the
+    mean model the solver starts from) is its own outlets' demand, and each territory with an outlet draws
+    Zarrinkoob's share of 717 ml/min where a trunk reaches it."""
+    case = build_cases(BUNDLED[which], network_spec=NetworkSpec.from_network_dict(net))[0]
+    d = case.metadata["demand"]
     kinds = {n["id"]: n["kind"] for n in net["nodes"]}
     label_at = {v["from"]: v["label"] for v in net["vessels"]}
-    flows = {b.node: b.mean_flow() for b in cases[0].boundaries if isinstance(b, FlowInlet)}
-    assert set(flows) == {n for n, k in kinds.items() if k == "inlet"}
-    for node, q in flows.items():
-        assert q == pytest.approx(BUNDLED_MEAN_ML_S[label_at[node]], rel=1e-9), (node, label_at[node])
+    sources = {b.node for b in case.boundaries if isinstance(b, PressureSource)}
+    assert sources == {n for n, k in kinds.items() if k == "inlet" and label_at[n] in INLET_LABELS}
+    system = systems(case.network)
+    flow = mean_flow(case)
+    drawn, fed = {}, {}
+    for o in d["outlets"]:
+        drawn[system[o["node"]]] = drawn.get(system[o["node"]], 0.0) + flow.q_ml_s[o["vessel"]]
+    for r in d["inlets"]:
+        fed[system[r["node"]]] = fed.get(system[r["node"]], 0.0) + r["expected_ml_s"]
+    assert fed == pytest.approx({k: q for k, q in drawn.items() if k in fed}, rel=1e-9, abs=1e-12)
+    for t in d["territories"]:
+        if t["status"] == "met":
+            share = {"MCA": 0.21, "ACA": 0.12, "PCA": 0.08}[t["territory"][2:]]
+            assert t["demand_ml_s"] == pytest.approx(share * 717 / 60, rel=1e-12), t
 
 
 @pytest.mark.parametrize("variant", sorted(NO_INLET_LABEL))
-def test_a_piece_without_an_inlet_label_is_named(maps, variant):
-    """A separate system whose inlet carries no inlet label: the bundled set-up cannot give it a flow, and
-    the message names the vessel left without (exit 2 at `cases`, not a wrong flow)."""
+def test_a_piece_no_trunk_feeds_is_named_and_carries_no_flow(maps, variant):
+    """A separate system that no inflow trunk feeds: the bundled set-up cannot know where its blood comes
+    from, so the piece is held at the mean pressure with no flow and named (a territory it alone reaches is
+    'not reached'), not given a flow of its own."""
     which, edit, _, _ = VARIANTS[variant]
     base = maps[which]
     lm = LabelMap(labels=edit(base.labels), spacing=base.spacing, origin=base.origin, direction=base.direction,
                   source=variant, topcow=True)
     res = pipeline.from_labelmap(lm)
     net = network_dict(res.node_rows(), res.vessel_rows(), source=variant)
-    with pytest.raises(InputError) as e:
-        build_cases(BUNDLED[which], network_spec=NetworkSpec.from_network_dict(net))
-    msg = str(e.value)
-    assert f"(vessel '{NO_INLET_LABEL[variant]}" in msg and "no positive mean inflow" in msg, msg
+    case = build_cases(BUNDLED[which], network_spec=NetworkSpec.from_network_dict(net))[0]
+    d = case.metadata["demand"]
+    cut = next(u for u in d["unperfused"] if NO_INLET_LABEL[variant] in u["vessels"])
+    assert "no inflow trunk" in cut["reason"]
+    flow = mean_flow(case)
+    assert max(abs(flow.q_ml_s[v]) for v in cut["vessels"]) < 1e-9

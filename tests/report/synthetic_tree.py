@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
-INFLOW = ROOT / "data" / "patients" / "topcow_ct_roi_003" / "inflow_ica.csv"
+INFLOW = ROOT / "data" / "patients" / "kang2023_three_daughter" / "inflow_ica.csv"
 
 # (name, label, from, to, radius mm): the circle, symmetric about x = 0
 _NODES = {

@@ -18,7 +18,7 @@ from cow_pipeline import calibration as cal
 from cow_pipeline.cases import build_cases
 from cow_pipeline.cli import main
 from cow_pipeline.errors import InputError
-from cow_pipeline.outlet_factors import scaled_outlet
+from cow_pipeline.boundaries.factors import scaled_outlet
 from cow_pipeline.physics.boundary import ResistanceOutlet, Windkessel3
 
 from ..conftest import PATIENTS

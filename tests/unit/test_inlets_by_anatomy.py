@@ -115,22 +115,34 @@ D2,,j,o2,30,1.0,1.0
 
 
 def test_pressure_at_inlets_subtracts_the_poiseuille_drop(tmp_path):
-    """With Poiseuille friction (power law, gamma = 2) each vessel's mean resistance is 8 mu L / (pi r^4): the
-    outlets' total resistances must leave the inlet, not the outlets, at the target mean pressure."""
+    """With Poiseuille friction (power law, gamma = 2) each vessel's mean resistance is 8 pi mu L / A^2 at its
+    mean area: the outlets' total resistances must leave the inlet, not the outlets, at the target mean
+    pressure. Stiff walls (E h / r0 = 1e9 dyn/cm^2) and static-pressure junctions keep the mean state a
+    Poiseuille network; the area at a vessel's mean pressure p is Olufsen's tube law (thesis (2.10)),
+    A = A0 / (1 - 3 p / (4 E h / r0))^2 (2e-4 above A0 at 90 mmHg), which the solver's mean model uses."""
     (tmp_path / "vessels.csv").write_text(Y_TABLE)
     (tmp_path / "patient.yaml").write_text(
         "patient: y\nvessel_table: vessels.csv\nblood: {density_g_cm3: 1.06, viscosity_g_cm_s: 0.04}\n"
-        "friction: {profile: power_law, gamma: 2}\n"
+        "friction: {profile: power_law, gamma: 2}\nwall: {law: olufsen, k1_dyn_cm2: 0, k3_dyn_cm2: 1.0e+9}\n"
+        "solver: {junction_pressure: static}\n"
         "inlets: [{node: in, fourier: {period_s: 1.0, a: [6.0]}}]\n"
         "outlets_auto: {kind: windkessel3, mean_pressure_mmHg: 90, p_out_mmHg: 10, pressure_at: inlets}\n")
     case = build_cases(tmp_path / "patient.yaml")[0]
-    mu, mmhg = 0.04, 1333.22
-    R = {name: 8 * mu * (L / 10) / (math.pi * (r / 10) ** 4) for name, L, r in (("P", 50, 2.0), ("D1", 40, 1.5),
-                                                                                 ("D2", 30, 1.0))}
+    mu, mmhg, f = 0.04, 1333.22, 1.0e9
     q1 = 6.0 * 1.5**3 / (1.5**3 + 1.0**3)  # Murray's r^3 split
     q2 = 6.0 - q1
-    p_j = 90 * mmhg - R["P"] * 6.0
-    want = {"o1": (p_j - R["D1"] * q1 - 10 * mmhg) / q1, "o2": (p_j - R["D2"] * q2 - 10 * mmhg) / q2}
+
+    def R(L_mm, r_mm, p):  # Poiseuille at the area of the mean pressure p
+        A = math.pi * (r_mm / 10) ** 2 / (1 - 3 * p / (4 * f)) ** 2
+        return 8 * math.pi * mu * (L_mm / 10) / A**2
+
+    p_in = 90 * mmhg
+    p_j = p_o1 = p_o2 = p_in
+    for _ in range(20):  # the pressures and the areas they give, to their fixed point
+        p_j = p_in - R(50, 2.0, 0.5 * (p_in + p_j)) * 6.0
+        p_o1 = p_j - R(40, 1.5, 0.5 * (p_j + p_o1)) * q1
+        p_o2 = p_j - R(30, 1.0, 0.5 * (p_j + p_o2)) * q2
+    want = {"o1": (p_o1 - 10 * mmhg) / q1, "o2": (p_o2 - 10 * mmhg) / q2}
     got = {b.node: b.R1_dyn_s_cm5 + b.R2_dyn_s_cm5 for b in case.boundaries if b.node in want}
     assert got == pytest.approx(want, rel=1e-6)
 

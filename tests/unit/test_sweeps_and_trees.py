@@ -11,7 +11,9 @@ import pytest
 import yaml
 
 from cow_pipeline.analysis.tables import scenario_order
-from cow_pipeline.cases import _auto_outlets, build_cases
+from cow_pipeline.boundaries.outlets import auto_outlets
+from cow_pipeline.cases import build_cases
+from cow_pipeline.settings import SolverSettings
 from cow_pipeline.cli import main
 from cow_pipeline.io.vessel_table import NetworkSpec, VesselSpec
 from cow_pipeline.network import Blood, Friction, Wall
@@ -154,8 +156,8 @@ def test_outlets_auto_splits_a_total_resistance_and_compliance(tmp_path):
     ctx = BoundaryContext(rho_g_cm3=1.06, mu_g_cm_s=0.0488, period_s=1.0)
     R_total, C_total = 2.0e4, 1.0e-4
     for kind, extra in (("windkessel3", {"total_compliance_cm5_dyn": C_total}), ("structured_tree", {})):
-        out = _auto_outlets(net, [inlet], {"kind": kind, "total_resistance_dyn_s_cm5": R_total, **extra},
-                            blood=Blood(), src="test")
+        out = auto_outlets(net, [inlet], {"kind": kind, "total_resistance_dyn_s_cm5": R_total, **extra},
+                           blood=Blood(), settings=SolverSettings(), src="test")
         R = [b.mean_relation(ctx)[0] for b in out]
         assert 1.0 / sum(1.0 / x for x in R) == pytest.approx(R_total, rel=1e-9)
         # shares r^3: R_k r_k^3 is the same for every outlet
@@ -176,7 +178,8 @@ def test_outlets_auto_splits_each_separate_system_by_its_own_inflow():
     inlets = [FlowInlet(node="in1", waveform=PeriodicWaveform.fourier(1.0, [4.0], [])),
               FlowInlet(node="in2", waveform=PeriodicWaveform.fourier(1.0, [1.0], []))]
     ctx = BoundaryContext(rho_g_cm3=1.06, mu_g_cm_s=0.0488, period_s=1.0)
-    out = {b.node: b for b in _auto_outlets(net, inlets, {"mean_pressure_mmHg": 80.0}, blood=Blood(), src="test")}
+    out = {b.node: b for b in auto_outlets(net, inlets, {"mean_pressure_mmHg": 80.0}, blood=Blood(),
+                                           settings=SolverSettings(), src="test")}
     dp = 80.0 * 1333.22
     q = {n: dp / b.mean_relation(ctx)[0] for n, b in out.items()}
     assert q["o1"] + q["o2"] == pytest.approx(4.0, rel=1e-12) and q["o3"] == pytest.approx(1.0, rel=1e-12)

@@ -19,6 +19,8 @@ from pathlib import Path
 import pytest
 import yaml
 
+from cow_pipeline.boundaries.demand import CAROTID_PRESSURE_CSV
+
 from .conftest import PATIENTS, ROOT, SNAKEMAKE
 
 pytestmark = pytest.mark.skipif(not SNAKEMAKE.exists(), reason="snakemake is not installed in this environment")
@@ -29,6 +31,8 @@ WAVEFORM = PATIENTS / "kang2023_three_daughter" / "inflow_ica.csv"
 GEOMETRY_DATA = ROOT / "tests" / "data" / "geometry"
 
 # kind -> (input, the inlet labels the network must have: TopCoW classes, or one unlabelled inlet)
+#: the kinds whose vessels name their territories get flows that follow demand, the others inflow by anatomy
+DEMAND_KINDS = {"labelmap", "vessel_table"}
 KINDS = {
     "labelmap": (PATIENTS / "topcow_ct_roi_003" / "topcow_ct_roi_003.nii.gz", {"R-ICA", "L-ICA", "BA"}),
     "surface": (PATIENTS / "vmtk_carotid_surface" / "carotid_surface.stl", None),
@@ -152,8 +156,29 @@ def test_the_folder_runs_to_a_report_naming_its_vessels(run):
     assert f"{pid}: 1 case(s) simulated, 0 failed; report results/{pid}/report.html" in proc.stdout + proc.stderr
 
 
-def test_the_inflow_is_zarrinkoobs_total_shared_by_anatomy(run):
+def check_inflow_drawn_by_the_territories(kind, folder):
+    """A folder whose vessels name their territories (a TopCoW label map, the thesis's labelled table): each
+    territory draws Zarrinkoob et al. 2015's share of 717 ml/min (per side MCA 21 %, ACA 12 %, PCA 8 %) and
+    the pressure sources at the trunks supply the sum, within 1 % in the periodic state."""
+    pid = folder.name
+    summary = json.loads((folder / "results" / pid / "sim" / "baseline" / "summary.json").read_text())
+    case = json.loads((folder / "results" / pid / "sim" / "baseline" / "case.json").read_text())
+    share = {"MCA": 0.21, "ACA": 0.12, "PCA": 0.08}
+    present = [t["territory"] for t in case["metadata"]["demand"]["territories"] if t["outlets"]]
+    want = sum(share[t[2:]] for t in present) * TOTAL_ML_S
+    inflow = -sum(b["q_mean_out_ml_s"] for b in summary["boundaries"].values() if b["kind"] == "pressure_source")
+    assert inflow == pytest.approx(want, rel=0.01)
+    every = sorted(f"{side}-{a}" for side in "RL" for a in share)
+    assert sorted(present) == (["R-ACA", "R-MCA"] if kind == "vessel_table" else every)
+
+
+def test_the_inflow_follows_the_folders_default(run):
+    """Flows that follow demand where the vessels name their territories, else Zarrinkoob's total shared by
+    anatomy (72 % through the carotids) at the inlets."""
     kind, _, folder, _ = run
+    if kind in DEMAND_KINDS:
+        check_inflow_drawn_by_the_territories(kind, folder)
+        return
     pid = folder.name
     summary = json.loads((folder / "results" / pid / "sim" / "baseline" / "summary.json").read_text())
     vessels = vessels_of(folder, pid)
@@ -190,19 +215,28 @@ def test_the_folder_holds_the_input_the_waveform_and_documented_defaults(run):
         assert copied.name == "Slicer_curves"  # a plain name: the workflow's commands take it unquoted
     else:
         assert copied.read_bytes() == src.read_bytes()
-    assert (folder / "inflow.csv").read_bytes() == WAVEFORM.read_bytes()
-    assert p["inlets_auto"]["waveform_csv"] == "inflow.csv" and p["inlets_auto"]["period_s"] == 1.1
-    assert p["outlets_auto"] == {"kind": "windkessel3", "mean_pressure_mmHg": 85, "p_out_mmHg": 10,
-                                 "pressure_at": "inlets", "flow_split_exponent": 3, "time_constant_s": 1.0}
+    readme = (folder / "README.md").read_text()
+    if kind in DEMAND_KINDS:
+        assert (folder / "pressure.csv").read_bytes() == CAROTID_PRESSURE_CSV.read_bytes()
+        assert p["demand"] == {"inlets": {"waveform_csv": "pressure.csv", "period_s": 1.1}}
+        blocks = ("demand",)
+        sources = ("Zarrinkoob et al. 2015", "717 ml/min", "Boileau et al. 2015", "Amin-Hanjani et al. 2015",
+                   "Kang 2023", "Table 5.1", "Olufsen et al. 2000")
+    else:
+        assert (folder / "inflow.csv").read_bytes() == WAVEFORM.read_bytes()
+        assert p["inlets_auto"]["waveform_csv"] == "inflow.csv" and p["inlets_auto"]["period_s"] == 1.1
+        assert p["outlets_auto"] == {"kind": "windkessel3", "mean_pressure_mmHg": 85, "p_out_mmHg": 10,
+                                     "pressure_at": "inlets", "flow_split_exponent": 3, "time_constant_s": 1.0}
+        blocks = ("inlets_auto", "outlets_auto")
+        sources = ("Zarrinkoob et al. 2015", "717 ml/min", "kang2023_three_daughter/inflow_ica.csv",
+                   "tools/make_ica_inflow.py", "Reymond et al. 2009", "Alastruey et al. 2007", "Olufsen et al. 2000")
     assert [s["name"] for s in p["scenarios"]] == ["baseline"] and "inlets" not in p and "outlets" not in p
     lines = (folder / "patient.yaml").read_text().splitlines()
-    for k in (key, "blood", "wall", "inlets_auto", "outlets_auto", "solver", "scenarios"):  # each block explained
+    for k in (key, "blood", "wall", *blocks, "solver", "scenarios"):  # each block explained
         i = next(i for i, line in enumerate(lines) if line.startswith(f"{k}:"))
         assert lines[i - 1].startswith("# "), k
-    readme = (folder / "README.md").read_text()
-    for source in ("Zarrinkoob et al. 2015", "717 ml/min", "kang2023_three_daughter/inflow_ica.csv",
-                   "tools/make_ica_inflow.py", "Reymond et al. 2009", "Alastruey et al. 2007", "Olufsen et al. 2000"):
-        assert source in readme
+    for source in sources:
+        assert source in readme, source
 
 
 def test_a_second_run_does_nothing_and_only_the_inputs_are_hashed(run):
@@ -217,7 +251,8 @@ def test_a_second_run_does_nothing_and_only_the_inputs_are_hashed(run):
     p = yaml.safe_load((folder / "patient.yaml").read_text())
     name = p.get("geometry") or p.get("vessel_table")
     inputs = [f"{name}/{f.name}" for f in src.glob("*.mrk.json")] if src.is_dir() else [name]
-    assert sorted(hashed) == sorted(["patient.yaml", "inflow.csv", *inputs])  # no Snakefile, README, results/
+    waveform = "pressure.csv" if kind in DEMAND_KINDS else "inflow.csv"
+    assert sorted(hashed) == sorted(["patient.yaml", waveform, *inputs])  # no Snakefile, README, results/
     assert all(hashed[f] == hashlib.sha256((folder / f).read_bytes()).hexdigest() for f in hashed)
     # editing what is not an input reruns nothing
     (folder / "README.md").write_text((folder / "README.md").read_text() + "\nnotes\n")
@@ -280,7 +315,8 @@ def test_an_existing_empty_folder_is_filled(tmp_path):
     out.mkdir()
     proc = cow("new-patient", PATIENTS / "kang2023_two_daughter" / "vessels.csv", "--out", out)
     assert proc.returncode == 0, proc.stderr
-    assert sorted(p.name for p in out.iterdir()) == ["README.md", "Snakefile", "inflow.csv", "patient.yaml",
+    # the thesis table's labels name its territories (R-MCA, R-ACA): flows that follow demand
+    assert sorted(p.name for p in out.iterdir()) == ["README.md", "Snakefile", "patient.yaml", "pressure.csv",
                                                      "vessels.csv"]
     assert [p.name for p in tmp_path.iterdir()] == ["p1"]
 
@@ -310,7 +346,7 @@ def test_a_detached_label_map_header_is_copied_with_its_data_file(tmp_path, suff
     proc = cow("new-patient", header, "--out", tmp_path / "p")
     assert proc.returncode == 0, proc.stderr
     assert sorted(p.name for p in (tmp_path / "p").iterdir()) == sorted(
-        ["README.md", "Snakefile", "inflow.csv", "patient.yaml", f"ct{suffix}", f"ct{data}"])
+        ["README.md", "Snakefile", "patient.yaml", "pressure.csv", f"ct{suffix}", f"ct{data}"])
     copy, ref = read_labelmap(tmp_path / "p" / f"ct{suffix}"), read_labelmap(original)
     assert np.array_equal(copy.labels, ref.labels)
     assert np.allclose(copy.spacing, ref.spacing) and np.allclose(copy.origin, ref.origin)

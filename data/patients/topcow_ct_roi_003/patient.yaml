@@ -1,23 +1,21 @@
 patient: topcow_ct_roi_003
 description: >-
   TopCoW challenge CTA case 003 (region of interest): the network comes from the label map through the
-  geometry stage; inflow at both ICAs and the basilar artery; Windkessel outlets assigned automatically.
+  geometry stage; flows that follow each territory's demand (demand:): a pressure source at both ICAs and
+  the basilar artery, Windkessel outlets sized to their territory's share of the cerebral blood flow.
 references:
   - "Yang et al. 2023, TopCoW benchmark, arXiv:2312.17670 (label map)"
-  - "Tanaka et al. 2006, AJNR 27:1770 (ICA 39.8 %, 38.9 %, basilar 21.3 % of 781 ml/min)"
-  - "Alastruey et al. 2007, J Biomech 40:1794 (R1 = rho c0 / A0 at each outlet)"
-  - "Kang 2023 (UCLA), Table 5.1 (MCA Windkessel time constant R2 C = 0.97 s)"
+  - "Zarrinkoob et al. 2015, J Cereb Blood Flow Metab 35:648 (717 ml/min; per side MCA 21 %, ACA 12 %, PCA 8 %)"
+  - "Boileau et al. 2015, Int J Numer Meth Biomed Eng 31:e02732 (carotid pressure waveform, benchmark 2)"
+  - "Kang 2023 (UCLA), Table 5.1 (Windkessel R1 / (R1 + R2) = 0.49, time constant R2 C = 0.97 s)"
 geometry: topcow_ct_roi_003.nii.gz
 geometry_options: {inlets: [R-ICA, L-ICA, BA]}
 blood: {density_g_cm3: 1.06, viscosity_g_cm_s: 0.0488}
 wall: {law: olufsen, stiffness: olufsen_fit}
 friction: {profile: boundary_layer}
-# inlets by anatomical label: each resolves to the piece of that label where blood enters (docs/formats.md)
-inlets:
-  - {vessel: R-ICA, waveform_csv: inflow_ica.csv, period_s: 1.1, mean_ml_s: 5.18}
-  - {vessel: L-ICA, waveform_csv: inflow_ica.csv, period_s: 1.1, mean_ml_s: 5.06}
-  - {vessel: BA, waveform_csv: inflow_ica.csv, period_s: 1.1, mean_ml_s: 2.77}
-outlets_auto: {kind: windkessel3, mean_pressure_mmHg: 85, p_out_mmHg: 10, flow_split_exponent: 3, time_constant_s: 1.0}
+# flows that follow demand (boundaries/demand.py; docs/physiology.md): every territory draws its share of
+# 717 ml/min, the inlets are pressure sources at 93 mmHg behind the resistance of the arteries upstream
+demand: {}
 solver: {dz_cm: 0.1}
 scenarios:
   - {name: baseline, description: "the segmented anatomy as it is"}

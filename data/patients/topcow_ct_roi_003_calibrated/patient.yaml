@@ -1,40 +1,36 @@
 patient: topcow_ct_roi_003_calibrated
 description: >-
-  TopCoW challenge CTA case 003 (region of interest), as topcow_ct_roi_003, with its automatic Windkessel
-  outlets calibrated: each territory's outlet resistance is moved until the territories' shares of the
-  inflow are Zarrinkoob et al. 2015's per-side shares (MCA 21 %, ACA 12 %, PCA 8 % of the total cerebral
-  flow), taken over the six territories the ROI has (their 82 % is the ROI's whole inflow: MCA 25.6 %,
-  ACA 14.6 %, PCA 9.8 %), and the R-MCA's mean pressure is 85 mmHg. The R-MCA stenosis runs on the
-  calibrated control.
+  TopCoW challenge CTA case 003 (region of interest), as topcow_ct_roi_003 (flows that follow each
+  territory's demand), with its outlets calibrated to measured flows: the mean flows of Enzmann et al.
+  1994's healthy volunteers (cine phase-contrast MRI, n = 10: per cardiac cycle MCA 1.8 ml, PCA 0.8 ml,
+  distal ACA 0.6 ml; at this model's 1.1 s period 1.64, 0.73 and 0.55 ml/s) stand for a patient's own PC-MRI
+  measurements, which take precedence over the population's territory shares. The R-MCA stenosis sweep
+  runs on the calibrated control.
 references:
   - "Yang et al. 2023, TopCoW benchmark, arXiv:2312.17670 (label map)"
-  - "Tanaka et al. 2006, AJNR 27:1770 (ICA 39.8 %, 38.9 %, basilar 21.3 % of 781 ml/min)"
-  - "Zarrinkoob et al. 2015, J Cereb Blood Flow Metab 35:648 (per side MCA 21 %, ACA 12 %, PCA 8 %)"
-  - "Alastruey et al. 2007, J Biomech 40:1794 (R1 = rho c0 / A0 at each outlet)"
-  - "Kang 2023 (UCLA), Table 5.1 (MCA Windkessel time constant R2 C = 0.97 s)"
+  - "Zarrinkoob et al. 2015, J Cereb Blood Flow Metab 35:648 (717 ml/min; per side MCA 21 %, ACA 12 %, PCA 8 %)"
+  - "Enzmann et al. 1994, AJNR 15:123 (flow per cycle: MCA 1.8, PCA 0.8, distal ACA 0.6 ml)"
+  - "Boileau et al. 2015, Int J Numer Meth Biomed Eng 31:e02732 (carotid pressure waveform, benchmark 2)"
+  - "Kang 2023 (UCLA), Table 5.1 (Windkessel R1 / (R1 + R2) = 0.49, time constant R2 C = 0.97 s)"
 geometry: topcow_ct_roi_003.nii.gz
 geometry_options: {inlets: [R-ICA, L-ICA, BA]}
 blood: {density_g_cm3: 1.06, viscosity_g_cm_s: 0.0488}
 wall: {law: olufsen, stiffness: olufsen_fit}
 friction: {profile: boundary_layer}
-inlets:
-  - {vessel: R-ICA, waveform_csv: inflow_ica.csv, period_s: 1.1, mean_ml_s: 5.18}
-  - {vessel: L-ICA, waveform_csv: inflow_ica.csv, period_s: 1.1, mean_ml_s: 5.06}
-  - {vessel: BA, waveform_csv: inflow_ica.csv, period_s: 1.1, mean_ml_s: 2.77}
-outlets_auto: {kind: windkessel3, mean_pressure_mmHg: 85, p_out_mmHg: 10, flow_split_exponent: 3, time_constant_s: 1.0}
+# flows that follow demand (boundaries/demand.py; docs/physiology.md); the calibration below moves the outlets
+demand: {}
 solver: {dz_cm: 0.1}
-# Zarrinkoob's shares over the six territories (0.21 / 0.82, 0.12 / 0.82, 0.08 / 0.82): five independent
-# (they add up to 1), with the R-MCA's mean pressure six targets for six resistance factors
+# the measured flows (Enzmann et al. 1994's means per 1.1 s cycle) at the distal vessel of each territory,
+# +- 0.02 ml/s; one resistance factor per territory: six targets, six factors
 calibrate:
   scenario: baseline
   targets:
-    - {quantity: flow_share, territory: R-MCA, value: 0.2561, tolerance: 0.005}
-    - {quantity: flow_share, territory: L-MCA, value: 0.2561, tolerance: 0.005}
-    - {quantity: flow_share, territory: R-ACA, value: 0.1463, tolerance: 0.005}
-    - {quantity: flow_share, territory: L-ACA, value: 0.1463, tolerance: 0.005}
-    - {quantity: flow_share, territory: R-PCA, value: 0.0976, tolerance: 0.005}
-    - {quantity: flow_share, territory: L-PCA, value: 0.0976, tolerance: 0.005}
-    - {quantity: p_mean_mmHg, vessel: R-MCA, value: 85.0, tolerance: 1.0}
+    - {quantity: q_mean_ml_s, vessel: R-MCA, value: 1.64, tolerance: 0.02}
+    - {quantity: q_mean_ml_s, vessel: L-MCA, value: 1.64, tolerance: 0.02}
+    - {quantity: q_mean_ml_s, vessel: R-A2, value: 0.55, tolerance: 0.02}
+    - {quantity: q_mean_ml_s, vessel: L-A2, value: 0.55, tolerance: 0.02}
+    - {quantity: q_mean_ml_s, vessel: R-P2, value: 0.73, tolerance: 0.02}
+    - {quantity: q_mean_ml_s, vessel: L-P2, value: 0.73, tolerance: 0.02}
   parameters:
     - {kind: resistance, territory: R-MCA}
     - {kind: resistance, territory: L-MCA}

@@ -66,16 +66,16 @@ def territory_flows(outlets: Iterable[Outlet], total_inflow_ml_s: float, *,
 
 
 def record_outlets(rec, territories: Mapping[str, str | None]) -> list[Outlet]:
-    """The outlets of one simulation (every boundary but a prescribed-flow inlet) with their territory
-    (the vessel ending there) and mean outflow and pressure from summary.json."""
-    inlets = {b.node for b in rec.case.inlets}
+    """The outlets of one simulation (Case.outlets: every boundary but the inlets and the closed ends) with
+    their territory (the vessel ending there) and mean outflow and pressure from summary.json."""
+    outlets = {b.node for b in rec.case.outlets}
     ends = {}
     for v in rec.case.network.vessels:  # a boundary node has one vessel; it may be drawn either way
         ends[v.to_node] = v.name
         ends.setdefault(v.from_node, v.name)
     out = []
     for node, q in rec.boundary_mean_flow.items():
-        if node in inlets:
+        if node not in outlets:
             continue
         out.append(Outlet(territories.get(ends.get(node, "")), float(q),
                           float(rec.boundary_mean_pressure.get(node, float("nan"))) / MMHG_DYN_CM2))

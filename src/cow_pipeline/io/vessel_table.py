@@ -7,8 +7,10 @@ positions. The one reader of both file kinds is `io.network_json.read_network_sp
 
 Vessel tables (CSV/TSV), the `vessels.csv` contract of docs/contracts.md, one row per vessel.
 Columns: name, label, from, to, length_mm, r_proximal_mm, r_distal_mm; optional taper_k_per_cm
-(checked against the radii), source, and the geometry stage's descriptive columns (tortuosity,
-r_mean_mm, r_median_mm, r_inscribed_mean_mm, qc_flags), which are accepted and not used.
+(checked against the radii), source, territory (a territory name of anatomy.TERRITORIES, as the geometry
+stage writes for an SWC tree; used by the territory demand), and the geometry stage's descriptive columns
+(tortuosity, r_mean_mm, r_median_mm, r_inscribed_mean_mm, qc_flags), which are accepted and not used.
+Labels are read in this project's spelling (anatomy.canonical_label: R-Pcom -> R-PComm, Acom -> AComm).
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..anatomy import canonical_label
 from ..errors import InputError
 from ..network import VESSEL_SPEC, Friction, Network, Vessel, Wall
 from ..params import check_number
@@ -32,7 +35,7 @@ MM_COLUMNS = {"length_mm": _CM["length_cm"].in_unit("length_mm", "mm", 1.0 / MM_
 
 REQUIRED = ("name", "from", "to", "length_mm", "r_proximal_mm")
 OPTIONAL = ("label", "r_distal_mm", "taper_k_per_cm", "source", "tortuosity", "r_mean_mm", "r_median_mm",
-            "r_inscribed_mean_mm", "qc_flags")
+            "r_inscribed_mean_mm", "qc_flags", "territory")
 
 
 @dataclass(frozen=True)
@@ -48,6 +51,7 @@ class VesselSpec:
     r_distal_mm: float
     label: str = ""
     source: str = ""
+    territory: str = ""  # an SWC tree's territory (anatomy.TERRITORIES), where the file gives one
 
     @property
     def taper_k_per_cm(self) -> float:
@@ -92,15 +96,20 @@ class NetworkSpec:
     def from_network_dict(cls, net: Mapping, *, source: str = "") -> "NetworkSpec":
         """The spec of a checked network.json dict (io/network_json.read_network); r_distal_mm defaults to
         r_proximal_mm; node positions kept."""
-        vessels = tuple(VesselSpec(name=v["name"], label=v.get("label", ""), from_node=str(v["from"]),
+        vessels = tuple(VesselSpec(name=v["name"], label=canonical_label(v.get("label", "")), from_node=str(v["from"]),
                                    to_node=str(v["to"]), length_mm=float(v["length_mm"]),
                                    r_proximal_mm=float(v["r_proximal_mm"]),
                                    r_distal_mm=float(v.get("r_distal_mm") or v["r_proximal_mm"]),
-                                   source=v.get("source", "")) for v in net["vessels"])
+                                   source=v.get("source", ""), territory=v.get("territory") or "")
+                        for v in net["vessels"])
         nodes = tuple(NodeSpec(id=str(n["id"]), kind=n["kind"],
                                xyz_mm=None if n.get("xyz_mm") is None else tuple(float(c) for c in n["xyz_mm"]))
                       for n in net["nodes"])
         return cls(vessels=vessels, nodes=nodes, source=source)
+
+    def territory_record(self) -> dict:
+        """The vessels' given territories as a network dict's `vessels` (anatomy.vessel_territories reads it)."""
+        return {"vessels": [{"name": v.name, "territory": v.territory} for v in self.vessels if v.territory]}
 
     def node_xyz_mm(self) -> dict[str, tuple[float, float, float]]:
         return {n.id: n.xyz_mm for n in self.nodes if n.xyz_mm is not None}
@@ -187,7 +196,8 @@ def read_vessel_table(path) -> NetworkSpec:
         if r["from"].strip() == r["to"].strip():
             raise InputError(f"row {i} (vessel '{r['name']}'): starts and ends at node '{r['from']}'",
                              source=str(path), field="to")
-        out.append(VesselSpec(name=r["name"].strip(), label=(r.get("label") or "").strip(),
+        out.append(VesselSpec(name=r["name"].strip(), label=canonical_label(r.get("label")),
                               from_node=r["from"].strip(), to_node=r["to"].strip(), length_mm=L, r_proximal_mm=rp,
-                              r_distal_mm=rd, source=(r.get("source") or "").strip() or "table"))
+                              r_distal_mm=rd, source=(r.get("source") or "").strip() or "table",
+                              territory=(r.get("territory") or "").strip()))
     return NetworkSpec.from_vessels(out, source=str(path))

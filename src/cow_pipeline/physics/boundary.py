@@ -21,6 +21,11 @@ tau_1 = R2 C); a resistance has M = 0.
 The structured tree (physics/structured_tree.py) adds complex-conjugate pairs (`pair_terms`):
 R'_j / (1 + i omega tau'_j) + conjugate, R'_j and tau'_j complex, one complex state each.
 To add an outlet model: a class here with `relaxation_terms(ctx)` and an entry in `BOUNDARY_KINDS`.
+
+Two kinds are neither a prescribed inflow nor an outlet: `PressureSource`, an inlet whose inflow follows
+from the network (a source pressure p_s(t) behind a resistance: an impedance boundary whose outflow
+pressure is p_s(t), sampled each step like a prescribed waveform), and `ClosedEnd`, a vessel end with no
+flow through it (a prescribed flow of zero).
 """
 
 from __future__ import annotations
@@ -412,8 +417,89 @@ class StructuredTreeOutlet(_ImpedanceOutlet):
         return st.root_impedance(self.geometry, omega, rho=ctx.rho_g_cm3, mu=ctx.mu_g_cm_s)
 
 
-BOUNDARY_KINDS = {c.kind: c for c in (FlowInlet, PressureBoundary, Windkessel3, ResistanceOutlet,
-                                      StructuredTreeOutlet)}
+@dataclass(frozen=True, kw_only=True)
+class ClosedEnd(_Prescribed):
+    """A closed vessel end: no flow through the node, q = 0 (a prescribed flow of zero). The cases stage
+    closes the ends of a piece of artery that a segmentation cut off from its territory (its blood crosses
+    the gap into another piece, which has its own inlet), so that the piece adds no flow."""
+
+    kind: ClassVar[str] = "closed"
+    role: ClassVar[str] = "flow"
+    code: ClassVar[int] = CODE_FLOW
+    node: str
+
+    @classmethod
+    def from_dict(cls, d, *, source=None, block="boundary"):
+        spec = (Param(name="kind", unit="-", kind=str, doc="'closed'"),
+                Param(name="node", unit="-", kind=str, doc="boundary node id"))
+        return cls(node=parse_block(block, spec, d, source=source)["node"])
+
+    def to_dict(self):
+        return {"kind": self.kind, "node": self.node}
+
+    @property
+    def waveform(self) -> PeriodicWaveform:
+        return PeriodicWaveform.constant(0.0)
+
+    def mean_flow(self) -> float:
+        return 0.0
+
+
+SOURCE_SPEC = (
+    Param(name="kind", unit="-", kind=str, doc="'pressure_source'"),
+    Param(name="node", unit="-", kind=str, doc="boundary node id (an inlet)"),
+    Param(name="R_dyn_s_cm5", unit="dyn s/cm^5", check="positive", range=R_RANGE, why=R_WHY,
+          doc="the source's resistance: the arteries between the source and the inlet"),
+    Param(name="waveform", unit="-", kind=dict, doc="the source pressure p_s(t): table (t_s, p_dyn_cm2) or fourier"),
+)
+
+
+@dataclass(frozen=True, kw_only=True)
+class PressureSource(_ImpedanceOutlet):
+    """A pressure source behind a resistance (a Thevenin source) at an inlet: the inflow trunk's upstream,
+    the arteries between the heart and the network that the network does not hold.
+
+    p = p_s(t) - R q_in  (q_in the flow into the network at the node; p the vessel-end pressure), so that
+    the inflow is not prescribed but follows from what the network downstream draws, q_in = (p_s - p) / R.
+    p_s(t) [dyn/cm^2] is periodic, R [dyn s/cm^5] constant. In the kernel it is an impedance boundary
+    p = p_out + R x (x = -q_in the outflow) with no relaxation terms whose outflow pressure is p_s(t): the
+    pressure is sampled into the boundary waveforms each step, as a prescribed one is. Its input impedance
+    is R at every frequency; the start takes its mean and harmonics as a prescribed pressure's."""
+
+    kind: ClassVar[str] = "pressure_source"
+    node: str
+    waveform: PeriodicWaveform
+    R_dyn_s_cm5: float
+
+    @classmethod
+    def from_dict(cls, d, *, source=None, block="boundary"):
+        v = parse_block(block, SOURCE_SPEC, d, source=source)
+        wf = _waveform_from_dict(v["waveform"], source=source, block=f"{block}.waveform", value_key="p_dyn_cm2")
+        return cls(node=v["node"], waveform=wf, R_dyn_s_cm5=v["R_dyn_s_cm5"])
+
+    def to_dict(self):
+        w = self.waveform.to_dict()
+        if "values" in w:
+            w["p_dyn_cm2"] = w.pop("values")
+        return {"kind": self.kind, "node": self.node, "R_dyn_s_cm5": self.R_dyn_s_cm5, "waveform": w}
+
+    def relaxation_terms(self, ctx=None):
+        """R_inf = R, no terms; the outflow pressure is p_s(t), carried by the boundary waveform (0 here)."""
+        return self.R_dyn_s_cm5, 0.0, (), ()
+
+    def mean_relation(self, ctx=None):
+        """p = mean(p_s) + R x in the mean."""
+        return self.R_dyn_s_cm5, self.waveform.mean()
+
+    def samples(self, t_s):
+        return self.waveform(t_s)
+
+    def describe(self, ctx) -> dict:
+        return {"kind": self.kind, "R_dyn_s_cm5": self.R_dyn_s_cm5, "p_source_mean_dyn_cm2": self.waveform.mean()}
+
+
+BOUNDARY_KINDS = {c.kind: c for c in (FlowInlet, PressureBoundary, PressureSource, ClosedEnd, Windkessel3,
+                                      ResistanceOutlet, StructuredTreeOutlet)}
 
 
 def boundary_from_dict(d, *, source=None, block="boundary"):

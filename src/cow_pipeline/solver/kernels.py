@@ -416,6 +416,8 @@ def _pair_affine(b, n_real, bpar, bstate, dt, xp, alpha, beta):
 @njit(cache=True, error_model="numpy", inline="always")
 def _boundary_newton(b, e, ib, s, sg, W, wave, A0_guess, ends, junctions, boundaries, xprev, bstate, ctl, dt, pairs):
     """Scalar Newton on the end area of boundary b (prescribed flow or impedance outlet), from A0_guess.
+    `wave`: the prescribed inflow, or an impedance boundary's outflow pressure beyond its parameter row's
+    (zero for an outlet; a pressure source's p_s(t), physics/boundary.py PressureSource).
     Returns (area, converged, last residual)."""
     code = boundaries.bcode[b]
     R1, alpha, beta = _impedance_affine(b, code, boundaries.bpar, bstate, dt, pairs)
@@ -430,7 +432,7 @@ def _boundary_newton(b, e, ib, s, sg, W, wave, A0_guess, ends, junctions, bounda
             scale = abs(wave) + Ab * (abs(u) + c)
         else:
             dp_loss, dloss = _stenosis_loss(e, x, junctions, xprev, dt)
-            res = p - dp_loss - alpha - (beta + R1) * x
+            res = p - dp_loss - alpha - wave - (beta + R1) * x
             dres = dpdA - (dloss + beta + R1) * sg * dqdA
             scale = ends.f[ib]
         if abs(res) <= ctl.tol * scale:

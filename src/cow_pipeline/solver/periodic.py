@@ -85,12 +85,12 @@ class Simulation:
         self.store_t = np.arange(self.n_store) * (T / self.n_store)
         self.probe_every_step = s.probe_sampling == "step"
         self.dt = plan.dt_s
-        # prescribed waveforms sampled at every step of the cycle (t^0 .. t^nsteps)
+        # prescribed waveforms (and pressure sources' pressures) sampled at every step of the cycle (t^0 .. t^nsteps)
         t = np.arange(self.nsteps + 1) * self.dt
         nb = len(g.boundaries)
         self.bwave = np.zeros((nb, self.nsteps + 1))
         for k, b in enumerate(g.boundaries):
-            if b.role != "impedance":
+            if hasattr(b, "samples"):  # a prescribed waveform, or a pressure source's driving pressure
                 self.bwave[k] = b.samples(t)
 
     def run(self, *, store_fields: bool = True, on_cycle=None) -> SimulationResult:

@@ -14,10 +14,12 @@ first cycle (slow_modes.py). docs/solver.md has the cycles this takes on the ben
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..physics import wall as wall_law
+from .grid import Grid
 
 MEAN_ITERATIONS = 20  # fixed-point iterations of the mean solution (resistance at the mean area)
 
@@ -52,7 +54,8 @@ def _vessel_lumped(grid, area):
 def _node_condition(M, rhs, row, i, bnd, omega, ctx, source, kinetic=(0.0, 0.0)):
     """Make row `row` (which holds node i's balance: the net flow into it from its vessels) the node's
     condition: a junction keeps the balance = 0; a flow inlet adds its flow; a prescribed pressure fixes
-    P_i; an impedance outlet sets P_i = p_out + Z(omega) (net inflow) (p_out only in the mean).
+    P_i; an impedance outlet sets P_i = p_out + Z(omega) (net inflow) (p_out only in the mean; a pressure
+    source's harmonic `source` at omega > 0, zero for an outlet).
     `kinetic` = (k, x~): node pressures are total pressures, so a boundary's static pressure is
     P_i - k x^2 (k = rho / (2 A_end^2), x the net inflow), linearised about x~ (mean solution only)."""
     k, xt = kinetic
@@ -67,7 +70,7 @@ def _node_condition(M, rhs, row, i, bnd, omega, ctx, source, kinetic=(0.0, 0.0))
         R, p_out = bnd.mean_relation(ctx)
         M[row, :] *= -(bnd.impedance(omega, ctx) if omega > 0 else R + 2.0 * k * xt)
         M[row, i] = 1.0
-        rhs[row] = p_out - k * xt * xt if omega == 0 else 0.0
+        rhs[row] = p_out - k * xt * xt if omega == 0 else source
 
 
 def _solve_graph(case, ctx, lumped, omega, q_bar, sources, nonlinear, total_pressure=False):
@@ -287,6 +290,30 @@ def _mean_solution(grid, ctx, sources, total):
     return p_mean, P_bar, q_bar
 
 
+@dataclass(frozen=True)
+class MeanFlow:
+    """A case's mean state as the solver starts from it (`_mean_solution`): the one mean-flow model of the
+    pipeline. The cases stage sizes outlets on it (boundaries/), the short-vessel fit asks it for the
+    pressure drops merging would lose, the calibration's linear model starts from it."""
+
+    q_ml_s: dict  # vessel name -> mean flow in its from -> to direction [ml/s]
+    p_node: dict  # network node -> mean pressure [dyn/cm^2]: total where the junctions conserve it, else static
+    p_end: dict  # boundary node -> the mean static pressure at its vessel end [dyn/cm^2]
+
+
+def mean_flow(case) -> MeanFlow:
+    """The mean flow of `case` (its grid, its solver settings, its boundaries' mean relations): the fixed
+    point `_mean_solution` that the periodic start linearises about, without the harmonics."""
+    grid = Grid(case)
+    n_h = case.solver.start_harmonics  # the means as lumped_harmonics takes them, so the two agree exactly
+    sources = {b.node: b.waveform.harmonics(n_h)[0].real for b in case.boundaries if hasattr(b, "waveform")}
+    p_grid, P_bar, q_bar = _mean_solution(grid, grid.boundary_ctx, sources, case.solver.junction_pressure == "total")
+    nodes = case.network.nodes
+    ends = {b.node: float(p_grid[grid.end_node_index(grid.bend[k])]) for k, b in enumerate(grid.boundaries)}
+    return MeanFlow(q_ml_s={v.name: float(q) for v, q in zip(case.network.vessels, q_bar)},
+                    p_node={n: float(P_bar[i]) for i, n in enumerate(nodes)}, p_end=ends)
+
+
 def _walk_chains(grid, along):
     """[(omega_n, P at every grid node, Q at every grid node)] from the line solutions, walking each
     vessel's chain back from the state at its x = L end."""
@@ -317,7 +344,8 @@ def lumped_harmonics(grid, n_harmonics: int):
     case = grid.case
     T = case.period_s
     ctx = grid.boundary_ctx
-    prescribed = {b.node: b for b in case.boundaries if b.role != "impedance"}
+    # prescribed flows and pressures, and the pressure sources' pressures (physics/boundary.py)
+    prescribed = {b.node: b for b in case.boundaries if hasattr(b, "waveform")}
     harm = {n: b.waveform.harmonics(n_harmonics) for n, b in prescribed.items()}
     # the mean flow, then its harmonics on the transmission lines linearised about it
     p_mean, P_bar, q_bar = _mean_solution(grid, ctx, {n: h[0].real for n, h in harm.items()},

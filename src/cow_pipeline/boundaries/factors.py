@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from .physics.boundary import FlowInlet, ResistanceOutlet, Windkessel3
+from ..physics.boundary import FlowInlet, ResistanceOutlet, Windkessel3
 
 #: the outlet models a resistance factor applies to, and those a compliance factor applies to
 RESISTANCE_KINDS = ("windkessel3", "resistance")
