@@ -148,8 +148,8 @@ def cmd_analyse(args) -> Done:
         raise InputError(f"scenario '{dup[0]}' given twice; accepted: one result folder per scenario",
                          source=str(args.sim_dirs[names.index(dup[0])]))
     write_analysis(Path(args.out), analyse_patient(records))
-    return Done(f"analysed {len(records)} scenario(s): {', '.join(names)}; wrote {args.out}/metrics.csv, sweep.csv "
-                "and <scenario>/{wia,wia_series}.csv")
+    return Done(f"analysed {len(records)} scenario(s): {', '.join(names)}; wrote {args.out}/metrics.csv, sweep.csv, "
+                "territories.csv, bands.csv and <scenario>/{wia,wia_series}.csv")
 
 
 def cmd_export_vtk(args) -> Done:

@@ -11,7 +11,7 @@ stage's job removes when it starts (the same patient's outputs of the later stag
         calibration/calibration.json          calibrate (patients with a calibrate: block only)
         cases/<scenario>.json                 cases
         sim/<scenario>/{waveforms.csv, summary.json, fields.npz, case.json, network.vtp}, sim/batch_<k>.json   simulate
-        analysis/{metrics.csv, sweep.csv, territories.csv, <scenario>/{wia,wia_series}.csv}   analyse
+        analysis/{metrics.csv, sweep.csv, territories.csv, bands.csv, <scenario>/{wia,wia_series}.csv}   analyse
         report.html, figures/*.png            report
         logs/<job>.log, benchmarks/<job>.tsv, status/<job>.json   every job (<job>: the stage, simulate_<k>)
     results/cohort/{summary.csv, report.html}, results/logs/cohort.log, results/benchmarks/cohort.tsv
@@ -204,6 +204,11 @@ class AnalysisLayout:
     @property
     def territories_csv(self) -> Path:
         return self.folder / "territories.csv"
+
+    @property
+    def bands_csv(self) -> Path:
+        """Every classified vessel against the healthy population's bands (analysis/bands.py)."""
+        return self.folder / "bands.csv"
 
     def scenario_dir(self, scenario: str) -> Path:
         return self.folder / scenario

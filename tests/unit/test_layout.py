@@ -35,7 +35,7 @@ def test_every_documented_path_is_the_layouts():
         "sim/<scenario>/network.vtp": P.scenario_dir("<scenario>") / "network.vtp",
         "sim/batch_<k>.json": P.batch_manifest("<k>"),
         "analysis/metrics.csv": P.analysis.metrics_csv, "analysis/sweep.csv": P.analysis.sweep_csv,
-        "analysis/territories.csv": P.analysis.territories_csv,
+        "analysis/territories.csv": P.analysis.territories_csv, "analysis/bands.csv": P.analysis.bands_csv,
         "analysis/<scenario>/wia.csv": P.analysis.wia_csv("<scenario>"),
         "analysis/<scenario>/wia_series.csv": P.analysis.wia_series_csv("<scenario>"),
         "report.html": P.report_html, "figures/*.png": P.figures_dir / "*.png",

@@ -11,6 +11,9 @@
   wave-intensity figure draws, so that a user can redraw it and the report does no physics.
 * `territories`: one row per scenario and territory: the mean outflow of the territory's outlets, its
   share of the total inflow and Zarrinkoob et al. 2015's share (analysis/territories.py).
+* `bands`: one row per scenario, classified vessel and quantity (mean flow, peak speed): the value against
+  the healthy population's band, inside or not, the allowance applied and the likely cause
+  (analysis/bands.py, physiology/bands.py).
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ import pandas as pd
 
 from ..case import Case
 from ..io.patient_network import read_patient_network, results_folder_of
+from .bands import bands_table
 from .metrics import METRICS
 from .scenario import scenario_metrics
 from ..anatomy import vessel_territories
@@ -41,6 +45,7 @@ class PatientAnalysis:
     sweep: pd.DataFrame
     wia_series: dict  # scenario -> DataFrame
     territories: pd.DataFrame | None = None
+    bands: pd.DataFrame | None = None
 
 
 def scenario_order(case: Case) -> tuple:
@@ -159,7 +164,8 @@ def analyse_patient(records, network: dict | None = None) -> PatientAnalysis:
                            wia_series={r.scenario: wia_series(r, sites[r.scenario]) for r in records},
                            territories=pd.concat([territory_table(r, vessel_territories(r.case.network.vessels,
                                                                                         network))
-                                                  for r in records], ignore_index=True))
+                                                  for r in records], ignore_index=True),
+                           bands=bands_table(records, metrics, network))
 
 
 __all__ = ["PatientAnalysis", "analyse_patient", "scenario_order", "control_scenario", "flow_change_vs_control",

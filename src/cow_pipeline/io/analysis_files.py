@@ -1,6 +1,6 @@
 """Analysis outputs (docs/formats.md, "Analysis"): `analysis/metrics.csv`, `analysis/sweep.csv` and
-`analysis/<scenario>/wia.csv` and `analysis/<scenario>/wia_series.csv` (and `analysis/territories.csv`),
-written in one atomic step; and the tables read back."""
+`analysis/<scenario>/wia.csv` and `analysis/<scenario>/wia_series.csv` (and `analysis/territories.csv`,
+`analysis/bands.csv`), written in one atomic step; and the tables read back."""
 
 from __future__ import annotations
 
@@ -22,6 +22,8 @@ def write_analysis(out_dir: Path, analysis) -> None:
         analysis.sweep.to_csv(files.sweep_csv, index=False, float_format="%.6g")
         if getattr(analysis, "territories", None) is not None:
             analysis.territories.to_csv(files.territories_csv, index=False, float_format="%.6g")
+        if getattr(analysis, "bands", None) is not None:
+            analysis.bands.to_csv(files.bands_csv, index=False, float_format="%.6g")
         for scenario, table in analysis.wia.items():
             files.scenario_dir(scenario).mkdir()
             table.to_csv(files.wia_csv(scenario), index=False, float_format="%.6g")
@@ -52,4 +54,31 @@ def read_metrics(path: Path) -> pd.DataFrame:
                          "analyse", source=str(path))
     for c in ("sweep", "variant"):  # empty (read as NaN) for hand-written scenarios
         df[c] = df[c].astype(object).where(df[c].notna(), "").astype(str)
+    return df
+
+
+BANDS_ID_COLUMNS = ("scenario", "vessel", "class", "quantity", "value", "band_low", "band_high", "checked", "inside")
+
+
+def read_bands(path: Path) -> pd.DataFrame:
+    """analysis/bands.csv with its columns checked, `checked` as bool and `inside` as True, False or None (a
+    vessel not checked); InputError naming the file otherwise."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError("file not found; run `cow-pipeline analyse` first", source=str(path))
+    try:
+        df = pd.read_csv(path, keep_default_na=False, na_values={"value": [""], "band_low": [""], "band_high": [""]})
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as e:
+        raise InputError(f"not a readable CSV ({e})", source=str(path)) from None
+    lost = [c for c in BANDS_ID_COLUMNS if c not in df.columns]
+    if lost:
+        raise InputError(f"columns {', '.join(lost)} missing; accepted: bands.csv written by cow-pipeline analyse",
+                         source=str(path))
+    flags = {"True": True, "False": False, "": None}
+    for c in ("checked", "inside"):
+        bad = sorted(set(df[c].astype(str)) - set(flags))
+        if bad:
+            raise InputError(f"'{bad[0]}' is not True, False or empty", source=str(path), field=c)
+        df[c] = df[c].astype(str).map(flags).astype(object)
+    df["checked"] = df["checked"].astype(bool)
     return df
