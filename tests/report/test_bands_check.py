@@ -6,6 +6,7 @@ patient report's verdict and section."""
 from __future__ import annotations
 
 import dataclasses
+import html
 import json
 
 import pandas as pd
@@ -19,6 +20,11 @@ from cow_pipeline.result import SimulationResult
 from .conftest import PATIENT, SCENARIOS
 
 ACA_ML_S = 0.12 * 717 / 60  # Zarrinkoob et al. 2015: an ACA carries 12 % of 717 ml/min
+
+
+def text_of(report) -> str:
+    """A report's HTML with its entities decoded and its white space made single spaces."""
+    return " ".join(html.unescape(report.read_text()).split())
 
 
 def records(pres):
@@ -82,3 +88,27 @@ def test_bands_csv_reads_back_and_refuses_a_damaged_one(results_root, tmp_path):
     raw.assign(inside="maybe").to_csv(tmp_path / "bands.csv", index=False)
     with pytest.raises(Exception, match="field 'inside'"):
         read_bands(tmp_path / "bands.csv")
+
+
+def test_the_report_gives_the_verdict_and_every_vessel_outside(results_root, patient_copy):
+    """The report's verdict names each control vessel outside its band (from bands.csv) with its value, band
+    and cause, and its section has the table, the figure and the link to bands.csv; in a copy whose MCA
+    carries 7.5 ml/s the MCA is listed too."""
+    page = text_of(results_root / PATIENT.name / "report.html")
+    b = read_bands(results_root / PATIENT.name / "analysis" / "bands.csv")
+    bad = outside(b, SCENARIOS[0])
+    assert f"{bad['vessel'].nunique()} of 3 classified vessels of {SCENARIOS[0]} are outside their bands" in page
+    for r in bad.itertuples():
+        assert r.cause in page
+    assert 'id="healthy"' in page and 'href="analysis/bands.csv"' in page and "The bands of healthy adults" in page
+    figs = json.loads((results_root / PATIENT.name / "figures" / "figures.json").read_text())["figures"]
+    assert next(f for f in figs if f["key"] == "bands")["vessels"] == ["ICA", "MCA", "ACA"]
+    m = read_metrics(patient_copy / "analysis" / "metrics.csv")
+    m.loc[m["vessel"] == "MCA", ["q_mean_ml_s", "u_peak_cm_s"]] = [7.5, 300.0]
+    m.to_csv(patient_copy / "analysis" / "metrics.csv", index=False)
+    (patient_copy / "analysis" / "bands.csv").unlink()  # an analysis from before bands.csv: computed again
+    assert main(["report", str(patient_copy), "--out", str(patient_copy / "report.html"), "--patient-dir",
+                 str(PATIENT)]) == 0
+    page = text_of(patient_copy / "report.html")
+    assert ("MCA: mean flow 7.50 ml/s, band 1.51–3.51 ml/s; peak speed 300 cm/s, band 28–129 cm/s. Likely cause: "
+            "too much flow through a narrow vessel: 1.34 mm radius carries 7.50 ml/s.") in page

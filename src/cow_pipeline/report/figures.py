@@ -593,3 +593,86 @@ def territory_summary(shares, vessel_values, path: Path, *, reference: dict, dis
         axes[0, 2].set_title(f"Mean flow over the vessels ({scen[0]})", fontsize=9)
     fig.tight_layout()
     return _save(fig, path)
+
+
+#: markers of the scenarios in the band figures: the control first (filled), the others open
+BAND_MARKERS = ("o", "s", "^", "D", "v")
+BAND_COLOURS = {"inside": "#1f618d", "outside": "#c0392b", "band": "#aed6f1", "population": "#566573"}
+
+
+def _band_rows(bands):
+    """The vessels of a bands table in its order, each with its class, allowance and magnitude flag."""
+    first = bands.drop_duplicates("vessel")
+    return [(r.vessel, r["class"], r.allowance, "magnitude" in r.compared)
+            for _, r in first.iterrows()]
+
+
+def band_check(bands, path: Path, *, scenarios, population: dict, quantities: dict, log_scale=()) -> Path:
+    """Each vessel's value over its band, one row per vessel: per quantity a panel (`quantities`: column ->
+    axis title, e.g. q_mean_ml_s -> 'mean flow [ml/s]'); the band it is checked against shaded, the class's
+    population band outlined where an allowance changed it; one marker per scenario of `scenarios` (the
+    control first, filled), red where outside. `bands`: analysis/bands.csv rows; `population`: (class,
+    quantity) -> (low, high); `log_scale`: the quantities drawn linear to 1 and logarithmic beyond."""
+    rows = _band_rows(bands)
+    n = len(rows)
+    fig, axes = plt.subplots(1, len(quantities), figsize=(11.0, 1.5 + 0.42 * n), squeeze=False,
+                             sharey=True, gridspec_kw=dict(wspace=0.08))
+    for ax, (q, title) in zip(axes[0], quantities.items()):
+        sub = bands[bands["quantity"] == q]
+        for i, (vessel, cls, allowance, magnitude) in enumerate(rows):
+            y = n - 1 - i
+            mine = sub[sub["vessel"] == vessel]
+            if mine.empty:
+                ax.text(0.01, y, "no band", transform=ax.get_yaxis_transform(), fontsize=7, color="0.5",
+                        va="center")
+                continue
+            lo, hi = float(mine["band_low"].iloc[0]), float(mine["band_high"].iloc[0])
+            ax.barh(y, hi - lo, left=lo, height=0.6, color=BAND_COLOURS["band"], zorder=1)
+            pop = population.get((cls, q))
+            if pop is not None and not np.allclose(pop, (lo, hi)):
+                ax.barh(y, pop[1] - pop[0], left=pop[0], height=0.6, fill=False, ls="--", lw=0.8,
+                        edgecolor=BAND_COLOURS["population"], zorder=2)
+            for k, sc in enumerate(scenarios):
+                r = mine[mine["scenario"] == sc]
+                if r.empty:
+                    continue
+                value = float(r["value"].iloc[0])
+                x = abs(value) if magnitude and q.startswith("q_") else value
+                bad = str(r["inside"].iloc[0]) == "False"
+                colour = BAND_COLOURS["outside" if bad else "inside"]
+                ax.plot(x, y + 0.12 * (k - 0.5 * (len(scenarios) - 1)), BAND_MARKERS[k % len(BAND_MARKERS)],
+                        ms=6.5 if k == 0 else 5.5, color=colour, mfc=colour if k == 0 else "white", mew=1.3, zorder=3)
+        ax.set_xlabel(title, fontsize=8.5)
+        ax.set_xlim(left=min(0.0, ax.get_xlim()[0]))
+        if q in log_scale:  # linear to 1, logarithmic beyond: an AComm's 0.3 and an ICA's 10 ml/s both readable
+            ax.set_xscale("symlog", linthresh=1.0, linscale=1.5)
+            lo, hi = ax.get_xlim()
+            ticks = [t for t in (-5, -2, -1, -0.5, 0, 0.5, 1, 2, 5, 10, 20, 50) if lo <= t <= hi]
+            ax.set_xticks(ticks, [f"{t:g}" for t in ticks])
+        ax.axvline(0.0, color="0.6", lw=0.6)
+        ax.grid(alpha=0.3, axis="x")
+        ax.tick_params(labelsize=7.5)
+    labels = [(f"{v} (|q|)" if m else v) if v == c else f"{v} ({c}{', |q|' if m else ''})" for v, c, _, m in rows]
+    labels = [lab + (f"\n{_short_allowance(a)}" if a else "") for lab, (_, _, a, _) in zip(labels, rows)]
+    axes[0, 0].set_yticks(range(n - 1, -1, -1), labels, fontsize=7.5)
+    axes[0, 0].set_ylim(-0.7, n - 0.3)
+    handles = [plt.Line2D([], [], ls="none", marker=BAND_MARKERS[k % len(BAND_MARKERS)], color="#1f618d",
+                          mfc="#1f618d" if k == 0 else "white", label=sc + (" (control)" if k == 0 else ""))
+               for k, sc in enumerate(scenarios)]
+    handles.append(plt.Rectangle((0, 0), 1, 1, color=BAND_COLOURS["band"], label="band checked against"))
+    if any(a for _, _, a, _ in rows):
+        handles.append(plt.Rectangle((0, 0), 1, 1, fill=False, ls="--", edgecolor=BAND_COLOURS["population"],
+                                     label="population band, before the allowance"))
+    if (bands["inside"].astype(str) == "False").any():
+        handles.append(plt.Line2D([], [], ls="none", marker="o", color=BAND_COLOURS["outside"],
+                                  label="outside its band"))
+    fig.legend(handles=handles, loc="upper center", ncol=min(4, len(handles)), fontsize=7.5, frameon=False)
+    legend_rows = -(-len(handles) // 4)
+    fig.subplots_adjust(left=0.22, right=0.98, bottom=0.9 / fig.get_figheight(),
+                        top=1 - (0.25 + 0.22 * legend_rows) / fig.get_figheight())
+    return _save(fig, path)
+
+
+def _short_allowance(text: str) -> str:
+    """An allowance's text without its parenthesised details, for a figure's row label."""
+    return "; ".join(part.split(" (")[0] for part in text.split("; "))

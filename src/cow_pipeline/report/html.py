@@ -22,8 +22,9 @@ def data_uri(png_path: Path) -> str:
     return "data:image/png;base64," + base64.b64encode(Path(png_path).read_bytes()).decode("ascii")
 
 
-def table_html(df: pd.DataFrame, *, digits: int = 4, left=()) -> str:
-    """A DataFrame as an HTML table, numbers to `digits` significant digits, text columns left-aligned."""
+def table_html(df: pd.DataFrame, *, digits: int = 4, left=(), wrap=()) -> str:
+    """A DataFrame as an HTML table, numbers to `digits` significant digits, text columns left-aligned
+    (`left`); the columns of `wrap` (long text) wrap within their cell."""
     def fmt(x):
         if isinstance(x, float):
             if x != x:
@@ -35,10 +36,14 @@ def table_html(df: pd.DataFrame, *, digits: int = 4, left=()) -> str:
                    for c in df.columns)
     rows = []
     for rec in df.itertuples(index=False):
-        cells = "".join(f'<td class="l">{fmt(v)}</td>' if c in left else f"<td>{fmt(v)}</td>"
-                        for c, v in zip(df.columns, rec))
+        cells = "".join(f'<td class="{_cls(c, left, wrap)}">{fmt(v)}</td>' if c in left or c in wrap
+                        else f"<td>{fmt(v)}</td>" for c, v in zip(df.columns, rec))
         rows.append(f"<tr>{cells}</tr>")
     return Markup(f"<table><tr>{head}</tr>{''.join(rows)}</table>")
+
+
+def _cls(column, left, wrap) -> str:
+    return " ".join(k for k, on in (("l", column in left), ("w", column in wrap)) if on)
 
 
 def render(template: str, **context) -> str:

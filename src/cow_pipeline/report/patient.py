@@ -23,14 +23,16 @@ import pandas as pd
 import yaml
 
 from .. import anatomy, provenance
+from ..physiology import bands as reference_bands
 from ..physiology import population
+from ..analysis.bands import bands_table, outside
 from ..analysis.impedance import outlet_impedances
 from ..analysis.metrics import LOWEST_PLAUSIBLE_MMHG, METRICS
 from ..analysis.tables import analyse_patient, flow_change_vs_control, scenario_order
 from ..analysis.territories import OTHER, TERRITORY_COLUMNS, territory_table
 from ..anatomy import vessel_territories
 from ..errors import CowError, InputError
-from ..io.analysis_files import read_metrics
+from ..io.analysis_files import read_bands, read_metrics
 from ..io.atomic import atomic_dir, atomic_write_text
 from ..io.jsonfile import read_json
 from ..io.patient_network import network_file, read_patient_network
@@ -73,8 +75,8 @@ MAX_IMPEDANCE_OUTLETS = 6
 
 
 def _analysis_tables(patient_results: Path, records, network=None):
-    """metrics, the WIA rows, the midpoint WIA series (scenario -> table) and the territory table: from
-    analysis/ when present and complete, else computed now."""
+    """metrics, the WIA rows, the midpoint WIA series (scenario -> table), the territory table and the band
+    check: from analysis/ when present and complete, else computed now."""
     adir = ResultsLayout(patient_results).analysis
     scen = [r.scenario for r in records]
     if adir.metrics_csv.is_file() and all(p.is_file() for s in scen for p in (adir.wia_csv(s), adir.wia_series_csv(s))):
@@ -83,9 +85,20 @@ def _analysis_tables(patient_results: Path, records, network=None):
         if sorted(metrics["scenario"].unique()) == sorted(scen) and all(m.name in metrics for m in METRICS):
             wia = pd.concat([pd.read_csv(adir.wia_csv(s)) for s in scen], ignore_index=True)
             return (metrics, wia, {s: pd.read_csv(adir.wia_series_csv(s)) for s in scen},
-                    _territories(adir.territories_csv, records, network))
+                    _territories(adir.territories_csv, records, network),
+                    _bands(adir.bands_csv, records, metrics, network))
     a = analyse_patient(records, network)
-    return a.metrics, pd.concat(list(a.wia.values()), ignore_index=True), a.wia_series, a.territories
+    return a.metrics, pd.concat(list(a.wia.values()), ignore_index=True), a.wia_series, a.territories, a.bands
+
+
+def _bands(path: Path, records, metrics: pd.DataFrame, network) -> pd.DataFrame:
+    """analysis/bands.csv when it covers every scenario; else computed now (an analysis written before the
+    file existed)."""
+    if path.is_file():
+        b = read_bands(path)
+        if set(b["scenario"]) == {r.scenario for r in records}:
+            return b
+    return bands_table(records, metrics, network)
 
 
 def _territories(path: Path, records, network) -> pd.DataFrame:
@@ -309,6 +322,125 @@ def implausible_pressures(metrics: pd.DataFrame) -> list[str]:
             for r in low.itertuples()]
 
 
+#: scenarios drawn in the band figure: the control and the next hand-written ones
+MAX_BAND_SCENARIOS = 4
+BAND_AXES = {reference_bands.FLOW: "mean flow [ml/s] (|q|: its magnitude); linear to 1, log beyond",
+             reference_bands.SPEED: "peak speed [cm/s] (largest cross-sectional mean)"}
+
+
+def _band_scenarios(records) -> list[str]:
+    """The control and the next hand-written scenarios (records in scenario_order), MAX_BAND_SCENARIOS."""
+    plain = [r.scenario for r in records if "sweep" not in r.case.metadata]
+    return (plain or [records[0].scenario])[:MAX_BAND_SCENARIOS]
+
+
+def _band_figure(bands: pd.DataFrame, records, sel: VesselSelection, fig_dir: Path) -> Figure | None:
+    """Each drawn classified vessel's mean flow and peak speed over its band; None without one."""
+    drawn = bands[bands["vessel"].isin(set(sel.shown))]
+    if drawn.empty:
+        return None
+    scen = _band_scenarios(records)
+    others = (f"; the other hand-written scenarios ({', '.join(scen[1:])}) as open markers" if len(scen) > 1 else "")
+    path = figures.band_check(drawn[drawn["scenario"].isin(scen)], fig_dir / "bands.png", scenarios=scen,
+                              population={k: (b.low, b.high) for k, b in reference_bands.BANDS.items()},
+                              quantities=BAND_AXES, log_scale=(reference_bands.FLOW,))
+    vessels = tuple(dict.fromkeys(drawn["vessel"]))
+    return Figure("bands", "Against the healthy population",
+                  f"Each classified vessel's mean flow (left) and peak speed (right) in {scen[0]} (filled dots"
+                  f"{others}) over the band of healthy adults it is checked against (shaded; analysis/bands.csv). "
+                  "Where the network's variant calls for an allowance (named under the vessel), the population's "
+                  "band before it is outlined dashed. Red: outside the band. Classes without a speed band "
+                  "(VA, A2, PComm: no source measured their velocity) say so."
+                  + ("" if sel.is_whole else " The drawn vessels only; every classified vessel is in bands.csv."),
+                  path, vessels)
+
+
+def _value(x: float, unit: str) -> str:
+    """A flow to 0.01 ml/s, a speed to 1 cm/s."""
+    return f"{x:.2f}" if unit == "ml/s" else f"{x:.0f}"
+
+
+def _band_range(r) -> str:
+    return f"{'|q| ' if 'magnitude' in r.compared else ''}{_value(r.band_low, r.unit)}–{_value(r.band_high, r.unit)}"
+
+
+def band_findings(bands: pd.DataFrame, control: str) -> dict:
+    """The at-a-glance verdict of the band check: the control's classified vessels, one line per vessel
+    outside a band (its values, bands, allowance and likely cause), the vessels not checked and the count
+    of scenario-vessel pairs outside in the other scenarios."""
+    ctrl = bands[bands["scenario"] == control]
+    bad = outside(bands, control)
+    lines = []
+    for vessel, g in bad.groupby("vessel", sort=False):
+        r0 = g.iloc[0]
+        what = "; ".join(f"{reference_bands.QUANTITY_NAMES[r.quantity]} {_value(r.value, r.unit)} {r.unit}, "
+                         f"band {_band_range(r)} {r.unit}" for r in g.itertuples())
+        name = vessel if vessel == r0["class"] else f"{vessel} ({r0['class']})"
+        allowance = f", allowing for {r0.allowance}" if r0.allowance else ""
+        causes = "; ".join(dict.fromkeys(c for c in g["cause"] if c))
+        lines.append(f"{name}{allowance}: {what}. Likely cause: {causes}.")
+    rest = outside(bands)
+    rest = rest[rest["scenario"] != control]
+    return {"n_classified": ctrl["vessel"].nunique(), "n_outside": bad["vessel"].nunique(), "lines": lines,
+            "not_checked": sorted(set(ctrl.loc[~ctrl["checked"].astype(bool), "vessel"])),
+            "n_other": len(rest.drop_duplicates(["scenario", "vessel"])),
+            "other_scenarios": rest["scenario"].nunique()}
+
+
+def _inside_text(checked, inside) -> str:
+    return "not checked" if not checked else "yes" if str(inside) == "True" else "NO"
+
+
+def _band_rows_html(rows: pd.DataFrame, *, with_scenario: bool) -> str:
+    """bands.csv rows as the report's table: one row per scenario and vessel, flow and speed side by side."""
+    out = []
+    for (sc, vessel), g in rows.groupby(["scenario", "vessel"], sort=False):
+        r0 = g.iloc[0]
+        row = {"scenario": sc} if with_scenario else {}
+        row.update({"vessel": vessel, "class": r0["class"]})
+        for q, head, short in ((reference_bands.FLOW, "mean flow [ml/s]", "flow"),
+                               (reference_bands.SPEED, "peak speed [cm/s]", "speed")):
+            r = g[g["quantity"] == q]
+            if r.empty:
+                row.update({head: "–", f"{short} band": "no band", f"{short} inside": ""})
+                continue
+            r = next(r.itertuples())
+            row.update({head: _value(r.value, r.unit), f"{short} band": _band_range(r),
+                        f"{short} inside": _inside_text(r.checked, r.inside)})
+        row["allowance"] = r0["allowance"] or ""
+        row["likely cause"] = "; ".join(dict.fromkeys(c for c in g["cause"].fillna("") if c))
+        out.append(row)
+    return table_html(pd.DataFrame(out), left=("scenario", "vessel", "class", "flow inside", "speed inside",
+                                               "allowance", "likely cause"), wrap=("allowance", "likely cause"))
+
+
+def _reference_html() -> str:
+    """The population's bands (physiology/bands.py), one row per class and quantity, with their sources and
+    what is particular about how each was made (the rule shared by all is in the text above the table)."""
+    t = pd.DataFrame([{"class": b.vessel_class, "quantity": f"{reference_bands.QUANTITY_NAMES[q]} "
+                       f"[{reference_bands.QUANTITY_UNITS[q]}]", "low": b.low, "high": b.high,
+                       "compared": "magnitude" if b.magnitude else "value", "source": b.source,
+                       "note": b.how[len(reference_bands.HOW[q]):].lstrip("; ") if b.how.startswith(
+                           reference_bands.HOW[q]) else b.how}
+                      for (_, q), b in reference_bands.BANDS.items()])
+    return table_html(t, digits=3, left=("class", "quantity", "compared", "source", "note"), wrap=("source", "note"))
+
+
+def _bands_context(bands: pd.DataFrame, control: str, sel: VesselSelection, band_fig: Figure | None) -> dict:
+    """What the template's at-a-glance verdict and its "Against the healthy population" section show."""
+    shown = bands if sel.is_whole else bands[bands["vessel"].isin(set(sel.shown))]
+    ctrl = shown[shown["scenario"] == control]
+    bad = outside(shown)
+    pairs = set(zip(bad["scenario"], bad["vessel"])) - {(control, v) for v in ctrl["vessel"]}
+    rest = shown[[p in pairs for p in zip(shown["scenario"], shown["vessel"])]]
+    return {"findings": band_findings(bands, control),
+            "table": _band_rows_html(ctrl, with_scenario=False) if len(ctrl) else None,
+            "other_table": _band_rows_html(rest, with_scenario=True) if len(rest) else None,
+            "reference": _reference_html(), "classes": ", ".join(reference_bands.CLASSES),
+            "figure": None if band_fig is None else {"title": band_fig.title, "caption": band_fig.caption,
+                                                     "data_uri": data_uri(band_fig.path)}}
+
+
 def _network_json_of(patient_dir: Path | None) -> Path | None:
     """The network.json a patient folder's patient.yaml names (`network_json:`), or None: no folder, another
     kind of network, or a folder that cannot be planned (its check and cases stages name why)."""
@@ -332,15 +464,18 @@ def build_patient_report(patient_results: Path, out_file: Path, *, patient_dir: 
     records.sort(key=lambda r: scenario_order(r.case))  # the control first
     network_json = _network_json_of(patient_dir)
     network = read_patient_network(patient_results, network_json)
-    metrics, wia, wia_series, territories = _analysis_tables(patient_results, records, network)
+    metrics, wia, wia_series, territories, bands = _analysis_tables(patient_results, records, network)
     order = {r.scenario: i for i, r in enumerate(records)}
     metrics = metrics.sort_values(["scenario"], key=lambda s: s.map(order), kind="stable")
+    bands = bands.sort_values(["scenario"], key=lambda s: s.map(order), kind="stable")
     plan = plan_report(records, territories, network)
     fig_dir = Path(fig_dir) if fig_dir else Path(out_file).with_name("figures")
     with atomic_dir(fig_dir) as tmp:
         figs = make_figures(patient_results, records, metrics, wia_series, tmp, plan)
-        _write_manifest(tmp / "figures.json", figs, plan)
-        html = _render(patient_results, records, metrics, wia, order, figs, patient_dir, plan, Path(out_file))
+        band_fig = _band_figure(bands, records, plan.selection, tmp)
+        _write_manifest(tmp / "figures.json", figs + ([band_fig] if band_fig else []), plan)
+        html = _render(patient_results, records, metrics, wia, order, figs, patient_dir, plan, Path(out_file),
+                       bands=_bands_context(bands, records[0].scenario, plan.selection, band_fig))
     atomic_write_text(Path(out_file), html)
     return Path(out_file)
 
@@ -424,6 +559,7 @@ def _links(patient_results: Path, records, out_file: Path, network_path: Path | 
     adir = layout.analysis
     items = [(adir.metrics_csv, "every vessel's metrics, per scenario"),
              (adir.territories_csv, "flow per territory, per scenario"),
+             (adir.bands_csv, "every classified vessel against the healthy population's bands, per scenario"),
              (adir.sweep_csv, "the metrics against the swept parameter")]
     for r in records:
         items += [(adir.wia_csv(r.scenario), f"{r.scenario}: wave intensity at every probe"),
@@ -458,7 +594,7 @@ def _territory_table(t: pd.DataFrame, order: dict) -> str:
 
 
 def _render(patient_results, records, metrics, wia, order, figs, patient_dir, plan: ReportPlan,
-            out_file: Path) -> str:
+            out_file: Path, *, bands: dict) -> str:
     sel = plan.selection
     drawn = set(sel.shown)
     glance, control = _glance(metrics[metrics["vessel"].isin(drawn)])
@@ -504,5 +640,5 @@ def _render(patient_results, records, metrics, wia, order, figs, patient_dir, pl
         git_revision=provenance.git_revision(), versions=table_html(versions),
         provenance_record=_provenance_record(patient_results),
         references=meta.get("references") or [], geometry_qc=_geometry_qc(patient_results, sel),
-        calibration=_calibration(patient_results),
+        calibration=_calibration(patient_results), bands=bands,
     )
