@@ -7,7 +7,7 @@ stage's job removes when it starts (the same patient's outputs of the later stag
 
     results/<patient>/
         provenance.json                       check
-        geometry/{network.json, vessels.csv, qc.png}      geometry (segmentation patients only)
+        geometry/{network.json, vessels.csv, qc.png, variant.json}   geometry (segmentation patients only)
         calibration/calibration.json          calibrate (patients with a calibrate: block only)
         cases/<scenario>.json                 cases
         sim/<scenario>/{waveforms.csv, summary.json, fields.npz, case.json, network.vtp}, sim/batch_<k>.json   simulate
@@ -80,6 +80,11 @@ class ResultsLayout:
     @property
     def geometry_qc(self) -> Path:
         return self.geometry_dir / "qc.png"
+
+    @property
+    def geometry_variant(self) -> Path:
+        """The circle of Willis's variant (io/variant.py), where the geometry stage classified it."""
+        return self.geometry_dir / "variant.json"
 
     # calibrate
     @property

@@ -1,26 +1,36 @@
 """The cohort summary: `results/cohort/summary.csv` (one row per patient, scenario and vessel, with the
-metrics) and `results/cohort/report.html` (per-patient overview, metric distributions, links to each
-patient's report by relative path). A patient without results is listed with the reason, not dropped:
-the failed job written last, from the patient's status files (stage_status.py), else what is missing.
-Every path comes from layout.py."""
+metrics, the label in one spelling and the patient's circle-of-Willis variant) and
+`results/cohort/report.html` (per-patient overview with the vessels outside their healthy bands and the
+variant, the imaged patients' vessel classes against the healthy bands, metric distributions of the
+imaged patients and of the idealised models apart, links to each patient's report by relative path). A
+patient without results is listed with the reason, not dropped: the failed job written last, from the
+patient's status files (stage_status.py), else what is missing. Every path comes from layout.py; the
+tables drawn are analysis/cohort.py's."""
 
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
 from pathlib import Path
 
 import pandas as pd
 
 from .. import provenance
+from ..analysis.cohort import canonical_labels, control_bands, distribution_rows, outside_count
 from ..analysis.metrics import LOWEST_PLAUSIBLE_MMHG
 from ..errors import InputError
-from ..io.analysis_files import read_metrics
+from ..io.analysis_files import read_bands, read_metrics
 from ..io.atomic import atomic_dir
 from ..io.jsonfile import read_json
+from ..io.variant import read_variant
+from ..physiology import bands as reference_bands
 from ..layout import CohortLayout, ResultsLayout
 from ..stage_status import latest_failure, read_statuses
 from . import figures
 from .html import data_uri, render
+
+COHORT_BAND_AXES = {reference_bands.FLOW: "mean flow [ml/s]\n(|q| for PComm, AComm;\nlinear to 1, log beyond)",
+                    reference_bands.SPEED: "peak speed [cm/s]\n(largest cross-sectional mean)"}
 
 
 def outdating_failure(layout: ResultsLayout, output: Path) -> str | None:
@@ -44,7 +54,11 @@ def failure_reason(layout: ResultsLayout) -> str:
     return "analysis/metrics.csv missing (the analyse stage did not run or failed)"
 
 
-def patient_overview(pid: str, layout: ResultsLayout, metrics: pd.DataFrame, out_dir: Path) -> dict:
+def patient_overview(pid: str, layout: ResultsLayout, metrics: pd.DataFrame, out_dir: Path, *,
+                     bands: pd.DataFrame | None = None, variant: dict | None = None) -> dict:
+    """The cohort table's row of a patient: its runs, its vessels below atmospheric pressure and outside
+    their healthy bands (None without analysis/bands.csv), and its circle's variant (`variant`: the
+    variant strings and description, or the reason variant.json was refused)."""
     scen = list(dict.fromkeys(metrics["scenario"]))
     conv, mass, inflow = 0, 0.0, float("nan")
     for sc in scen:
@@ -61,21 +75,52 @@ def patient_overview(pid: str, layout: ResultsLayout, metrics: pd.DataFrame, out
             # scenario-vessel pairs whose pressure falls below atmospheric anywhere along the vessel
             "below_atmospheric": int((metrics["p_lowest_mmHg"] < LOWEST_PLAUSIBLE_MMHG).sum())
             if "p_lowest_mmHg" in metrics else None,
+            "outside_bands": outside_count(bands, metrics) if bands is not None else None,
+            "imaged": layout.geometry_network.is_file(), **(variant or _NO_VARIANT),
             "report": os.path.relpath(report, out_dir) if report.is_file() else None}
 
 
-def build_cohort(results_dir: Path, out_dir: Path, *, patients: list[str] | None = None) -> tuple[Path, list]:
-    """Write summary.csv, report.html and the distribution figure into out_dir (atomically).
-    Returns (out_dir, missing) with missing = [{patient, reason}]."""
-    results_dir = Path(results_dir)
-    out_dir = Path(out_dir)
-    if not results_dir.is_dir():
-        raise InputError("not a folder; accepted: the workflow's results folder (one sub-folder per patient)",
-                         source=str(results_dir))
-    cohort = CohortLayout(results_dir)
-    if patients is None:
-        patients = cohort.patients(exclude=out_dir)
-    tables, overview, missing = [], [], []
+_NO_VARIANT = {"anterior_variant": "", "posterior_variant": "", "variant_description": "", "variant_error": ""}
+
+
+def _variant(layout: ResultsLayout) -> dict:
+    """The cohort's columns of a patient's geometry/variant.json: empty where there is none; a refused file's
+    reason in `variant_error`."""
+    try:
+        v = read_variant(layout.geometry_variant)
+    except InputError as e:
+        return {**_NO_VARIANT, "variant_error": str(e)}
+    if v is None:
+        return dict(_NO_VARIANT)
+    return {"anterior_variant": v.anterior_variant or "", "posterior_variant": v.posterior_variant or "",
+            "variant_description": v.description, "variant_error": ""}
+
+
+def _optional(read, path: Path) -> pd.DataFrame | None:
+    """A patient's optional analysis table (bands.csv, territories.csv), None where it is missing or refused
+    (an analysis from before it existed: the patient's report and analyse name the problem)."""
+    if not path.is_file():
+        return None
+    try:
+        return read(path)
+    except (InputError, pd.errors.ParserError, pd.errors.EmptyDataError):
+        return None
+
+
+@dataclass
+class _Patient:
+    """What the cohort reads of one patient with results."""
+
+    pid: str
+    metrics: pd.DataFrame
+    bands: pd.DataFrame | None
+    territories: pd.DataFrame | None
+    imaged: bool
+
+
+def _read_patients(cohort: CohortLayout, patients, out_dir: Path):
+    """(the patients with results, [{patient, reason}] of those without, their overview rows)."""
+    found, missing, overview = [], [], []
     for pid in patients:
         pres = cohort.patient(pid)
         mpath = pres.analysis.metrics_csv
@@ -88,23 +133,88 @@ def build_cohort(results_dir: Path, out_dir: Path, *, patients: list[str] | None
         except InputError as e:
             missing.append({"patient": pid, "reason": str(e)})
             continue
-        tables.append(m.assign(patient=pid))
-        overview.append(patient_overview(pid, pres, m, out_dir))
-    if not tables and not missing:
+        bands = _optional(read_bands, pres.analysis.bands_csv)
+        found.append(_Patient(pid, m, bands, _optional(pd.read_csv, pres.analysis.territories_csv),
+                              pres.geometry_network.is_file()))
+        overview.append(patient_overview(pid, pres, m, out_dir, bands=bands, variant=_variant(pres)))
+    return found, missing, overview
+
+
+def _summary(found, overview) -> pd.DataFrame:
+    """summary.csv: every patient's metrics.csv rows, labels in one spelling, with the circle's variant."""
+    if not found:
+        return pd.DataFrame(columns=["patient", "anterior_variant", "posterior_variant"])
+    variants = {o["patient"]: (o["anterior_variant"], o["posterior_variant"]) for o in overview}
+    parts = [p.metrics.assign(patient=p.pid, label=canonical_labels(p.metrics),
+                              anterior_variant=variants[p.pid][0], posterior_variant=variants[p.pid][1])
+             for p in found]
+    summary = pd.concat(parts, ignore_index=True)
+    return summary[["patient"] + [c for c in summary.columns if c != "patient"]]
+
+
+def _figures(found, tmp: Path) -> list[dict]:
+    """The cohort's figures: the imaged patients' vessel classes over their bands, and the metric
+    distributions of the imaged patients and of the idealised models apart (neither stretches the other's
+    axes)."""
+    figs = []
+    imaged = [p for p in found if p.imaged and p.bands is not None]
+    rows = [control_bands(p.bands, p.metrics).assign(patient=p.pid) for p in imaged]
+    rows = [r for r in rows if len(r)]
+    if rows:
+        f = figures.cohort_bands(pd.concat(rows, ignore_index=True), tmp / "bands.png",
+                                 population={k: (b.low, b.high) for k, b in reference_bands.BANDS.items()},
+                                 classes=reference_bands.CLASSES, quantities=COHORT_BAND_AXES,
+                                 log_scale=(reference_bands.FLOW,))
+        figs.append({"key": "bands", "title": "Imaged patients against the healthy population",
+                     "data_uri": data_uri(f),
+                     "caption": "Each vessel class's mean flow (top; the magnitude for the communicating arteries) "
+                                "and peak speed (bottom) in every imaged patient's control scenario, one dot per "
+                                "patient and vessel (circles right, squares left, diamonds unlateralised), over "
+                                "the band of healthy adults (shaded; docs/physiology.md). Open dots: the patient's "
+                                "variant widened that vessel's band (its report and bands.csv give the band it "
+                                "was checked against). Whole-brain trees have classes on their trunks only."})
+    # a model without a vessel of the circle (the thesis's 100 cm tapered tube) apart from the cerebral ones
+    cerebral = [p for p in found if not p.imaged and (p.bands is None or len(p.bands))]
+    for group, title, members in (("imaged", "Imaged patients", [p for p in found if p.imaged]),
+                                  ("idealised", "Idealised and thesis models", cerebral),
+                                  ("other", "Models without a circle-of-Willis vessel",
+                                   [p for p in found if not p.imaged and p not in cerebral])):
+        if not members:
+            continue
+        dist = pd.concat([distribution_rows(p.metrics, p.territories).assign(patient=p.pid) for p in members],
+                         ignore_index=True)
+        f = figures.cohort_distributions(dist, tmp / f"distributions_{group}.png", title=title)
+        figs.append({"key": f"distributions_{group}", "title": f"{title}: metric distributions",
+                     "data_uri": data_uri(f),
+                     "caption": f"{title} ({', '.join(p.pid for p in members)}). Boxes: quartiles over the patients "
+                                "and scenarios, per vessel (its circle-of-Willis name, R-A1, R-P2, ..., else its "
+                                "label, one spelling each); dots: one scenario of one patient. A whole-brain tree "
+                                "is drawn per territory ('(territory)': the sum of the territory's outlet flows and "
+                                "its share of the inflow; no pressure or pulsatility) and by its inflow trunks; its "
+                                "other segments are in summary.csv."})
+    return figs
+
+
+def build_cohort(results_dir: Path, out_dir: Path, *, patients: list[str] | None = None) -> tuple[Path, list]:
+    """Write summary.csv, report.html and the figures into out_dir (atomically).
+    Returns (out_dir, missing) with missing = [{patient, reason}]."""
+    results_dir = Path(results_dir)
+    out_dir = Path(out_dir)
+    if not results_dir.is_dir():
+        raise InputError("not a folder; accepted: the workflow's results folder (one sub-folder per patient)",
+                         source=str(results_dir))
+    cohort = CohortLayout(results_dir)
+    if patients is None:
+        patients = cohort.patients(exclude=out_dir)
+    found, missing, overview = _read_patients(cohort, patients, out_dir)
+    if not found and not missing:
         raise InputError("no patient folders found", source=str(results_dir))
-    summary = pd.concat(tables, ignore_index=True) if tables else pd.DataFrame(columns=["patient"])
-    cols = ["patient"] + [c for c in summary.columns if c != "patient"]
-    summary = summary[cols]
+    summary = _summary(found, overview)
     with atomic_dir(out_dir) as tmp:
         summary.to_csv(tmp / "summary.csv", index=False, float_format="%.6g")
-        figs = []
-        if tables:
-            f = figures.cohort_distributions(summary, tmp / "distributions.png")
-            figs.append({"title": "Metric distributions", "data_uri": data_uri(f),
-                         "caption": "Boxes: quartiles over all patients and scenarios, per vessel label; dots: one "
-                                    "scenario of one patient."})
+        figs = _figures(found, tmp)
         (tmp / "report.html").write_text(render(
-            "cohort.html.j2", n_ok=len(tables), n_patients=len(patients), n_rows=len(summary),
+            "cohort.html.j2", n_ok=len(found), n_patients=len(patients), n_rows=len(summary),
             date=provenance.now_utc(), git_revision=provenance.git_revision(), missing=missing,
             patients=overview, figures=figs, lowest_plausible=LOWEST_PLAUSIBLE_MMHG))
     return out_dir, missing

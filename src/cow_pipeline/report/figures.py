@@ -411,30 +411,82 @@ def metrics_vs_area_reduction(metrics, path: Path, vessels=None) -> Path:
     return _save(fig, path)
 
 
-def cohort_distributions(summary, path: Path, metrics=("p_mean_mmHg", "q_mean_ml_s", "pulsatility_index",
-                                                       "flow_share")) -> Path:
-    """Distribution of key metrics across patients and scenarios, per vessel label."""
-    labels = sorted(summary["label"].fillna(summary["vessel"]).unique())
+def cohort_distributions(rows, path: Path, *, title: str,
+                         metrics=("p_mean_mmHg", "q_mean_ml_s", "pulsatility_index", "flow_share")) -> Path:
+    """Distribution of key metrics across patients and scenarios, per label. `rows`: analysis/cohort.py's
+    distribution_rows of the patients drawn, with their `patient` (labels in one spelling; a whole-brain
+    tree's territories as '<territory> (territory)')."""
+    labels = sorted(rows["label"].unique())
     fig, axes = plt.subplots(len(metrics), 1, figsize=(max(8, 0.55 * len(labels) + 2), 2.6 * len(metrics)),
                              squeeze=False)
-    key = summary["label"].fillna(summary["vessel"])
-    lesion = summary["area_reduction"] > 0
+    key = rows["label"]
+    lesion = rows["area_reduction"] > 0
     rng = np.random.default_rng(0)
     for ax, col in zip(axes[:, 0], metrics):
-        data = [summary.loc[key == lab, col].dropna().to_numpy() for lab in labels]
+        data = [rows.loc[key == lab, col].dropna().to_numpy() for lab in labels]
         ax.boxplot([d if len(d) else [np.nan] for d in data], tick_labels=labels, showfliers=False)
         for i, lab in enumerate(labels):
             for sel, colour, name in ((~lesion, "#2471a3", "no stenosis"), (lesion, "#c0392b", "with a stenosis")):
-                d = summary.loc[(key == lab) & sel, col].dropna().to_numpy()
+                d = rows.loc[(key == lab) & sel, col].dropna().to_numpy()
                 ax.plot(i + 1 + 0.1 * rng.standard_normal(len(d)), d, ".", color=colour, alpha=0.7, ms=5,
                         label=name if i == 0 else None)
         ax.set_ylabel(f"{METRIC_DOC[col]}\n[{METRIC_UNITS[col]}]", fontsize=8)
         ax.grid(alpha=0.3, axis="y")
         ax.tick_params(axis="x", labelrotation=45, labelsize=7)
     axes[0, 0].legend(fontsize=7, loc="best")
-    fig.suptitle(f"Key metrics across {summary['patient'].nunique()} patients and their scenarios "
-                 "(vessel midpoints; dots = one scenario of one patient)", fontsize=10)
+    n = rows["patient"].nunique()
+    fig.suptitle(f"{title}: {n} patient{'s' if n != 1 else ''}, every scenario", fontsize=10)
     fig.tight_layout()
+    return _save(fig, path)
+
+
+#: markers of a vessel's side in the cohort's band figure
+SIDE_MARKERS = {"R": "o", "L": "s", "": "D"}
+
+
+def cohort_bands(rows, path: Path, *, population: dict, classes, quantities: dict, log_scale=()) -> Path:
+    """Each vessel class's values across patients over the population's band: one panel per quantity
+    (`quantities`: column -> axis title), the classes of `classes` along x with their band shaded
+    (`population`: (class, quantity) -> (low, high)), one dot per patient and vessel (colour: the patient;
+    marker: the side; open: an allowance applied, its own band differs). `rows`: analysis/bands.csv rows of
+    the patients' control scenarios with their `patient`."""
+    present = [c for c in classes if (rows["class"] == c).any()]
+    patients = list(dict.fromkeys(rows["patient"]))
+    colours = {p: plt.get_cmap("tab10")(i % 10) for i, p in enumerate(patients)}
+    fig, axes = plt.subplots(len(quantities), 1, figsize=(max(7.0, 0.9 * len(present) + 2.5), 3.3 * len(quantities)),
+                             squeeze=False)
+    rng = np.random.default_rng(1)
+    for ax, (q, title) in zip(axes[:, 0], quantities.items()):
+        for i, cls in enumerate(present):
+            band = population.get((cls, q))
+            if band is not None:
+                ax.bar(i, band[1] - band[0], bottom=band[0], width=0.7, color=BAND_COLOURS["band"], zorder=1)
+            else:
+                ax.text(i, 0.02, "no band", transform=ax.get_xaxis_transform(), ha="center", fontsize=7, color="0.5")
+            mine = rows[(rows["class"] == cls) & (rows["quantity"] == q)]
+            for r in mine.itertuples():
+                y = abs(r.value) if "magnitude" in r.compared else r.value
+                c = colours[r.patient]
+                ax.plot(i + 0.12 * rng.standard_normal(), y, SIDE_MARKERS.get(r.side or "", "D"), ms=6, color=c,
+                        mfc="white" if r.allowance else c, mew=1.3, zorder=3)
+        ax.set_xticks(range(len(present)), present, fontsize=8)
+        ax.set_ylabel(title, fontsize=8)
+        ax.set_ylim(min(0.0, ax.get_ylim()[0]), 1.08 * ax.get_ylim()[1])
+        if q in log_scale:
+            ax.set_yscale("symlog", linthresh=1.0, linscale=1.5)
+            lo, hi = ax.get_ylim()
+            ticks = [t for t in (-2, -1, -0.5, 0, 0.5, 1, 2, 5, 10, 20) if lo <= t <= hi]
+            ax.set_yticks(ticks, [f"{t:g}" for t in ticks])
+        ax.grid(alpha=0.3, axis="y")
+        ax.tick_params(axis="y", labelsize=7.5)
+    handles = [plt.Line2D([], [], ls="none", marker="o", color=colours[p], label=p) for p in patients]
+    handles += [plt.Line2D([], [], ls="none", marker=m, color="0.3", label=f"side {s or 'none'}")
+                for s, m in SIDE_MARKERS.items() if (rows["side"].fillna("") == s).any()]
+    handles += [plt.Line2D([], [], ls="none", marker="o", color="0.3", mfc="white", label="allowance applied"),
+                plt.Rectangle((0, 0), 1, 1, color=BAND_COLOURS["band"], label="healthy adults' band")]
+    legend_in = 0.15 + 0.2 * -(-len(handles) // 4)
+    fig.legend(handles=handles, fontsize=7, ncol=min(4, len(handles)), loc="upper center", frameon=False)
+    fig.tight_layout(rect=(0, 0, 1, 1 - legend_in / fig.get_figheight()))
     return _save(fig, path)
 
 
