@@ -133,10 +133,20 @@ def test_territory_shares_add_up_to_the_outlets_share_of_the_inflow(large):
         assert abs(g["share"].sum() - 1.0) <= summary["mass_balance_error"] + 1e-5
 
 
+def test_only_the_circles_vessels_are_checked_against_the_bands(large):
+    """The trees' branches (label their territory's, names numbered within it) have no class; the circle's
+    vessels, named as the geometry stage names them, have theirs (bands.csv, written by analyse without the
+    patient's network.json)."""
+    b = pd.read_csv(large / "analysis" / "bands.csv")
+    classes = b.drop_duplicates("vessel").set_index("vessel")["class"].to_dict()
+    assert set(classes) == set(CIRCLE_NAMES)
+    assert classes["R-A2"] == "A2" and classes["AComm"] == "AComm" and classes["L-PComm"] == "PComm"
+
+
 def test_report_links_the_per_vessel_tables(large):
     html = (large / "report.html").read_text()
     hrefs = set(re.findall(r'href="([^"#]+)"', html))
-    for rel in ("analysis/metrics.csv", "analysis/territories.csv", "analysis/baseline/wia.csv",
+    for rel in ("analysis/metrics.csv", "analysis/territories.csv", "analysis/bands.csv", "analysis/baseline/wia.csv",
                 "sim/baseline/waveforms.csv"):
         assert rel in hrefs and (large / rel).is_file()
     # the metrics table lists the drawn vessels; the linked file has every vessel

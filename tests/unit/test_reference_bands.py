@@ -99,6 +99,20 @@ def test_classification_of_the_geometry_stage_names(name, label, territory, expe
     assert (got[:2] if got else None) == expected
 
 
+def test_a_territory_tree_without_its_network_json():
+    """Where the network.json's `territory` fields are not known (a patient's own network.json, before the
+    report reads it), a label on many vessels is a territory tree's: its branches (R-MCA-17, R-MCA-g1-3)
+    have no class, the circle's vessels named as such (R-MCA, R-A1) and the trunks keep theirs."""
+    vessels = [SimpleNamespace(name=n, label=lab, r_proximal_cm=0.1, r_distal_cm=0.1) for n, lab in
+               [("R-MCA", "R-MCA"), ("R-A1", "R-ACA"), ("R-ICA", "R-ICA"), ("AComm", "AComm")]
+               + [(f"R-MCA-{k}", "R-MCA") for k in range(1, 31)] + [(f"R-ACA-g1-{k}", "R-ACA") for k in range(8)]]
+    got = {c.name: c.vessel_class for c in classify(vessels)}
+    assert got == {"R-MCA": "MCA", "R-A1": "A1", "R-ICA": "ICA", "AComm": "AComm"}
+    # a label in pieces (TopCoW MR: R-ICA-1..3) is not a tree
+    pieces = [SimpleNamespace(name=f"R-MCA-{k}", label="R-MCA", r_proximal_cm=0.1, r_distal_cm=0.1) for k in (1, 2, 3)]
+    assert [c.vessel_class for c in classify(pieces)] == ["MCA"] * 3
+
+
 def circle(**radii_mm) -> list:
     """A complete circle of Willis (the synthetic tree's radii, mm); keyword arguments change a vessel's
     radius, None removes it."""

@@ -47,6 +47,7 @@ and the other A1 both sides'.
 from __future__ import annotations
 
 import re
+from collections import Counter
 from dataclasses import dataclass, replace
 from typing import Iterable, Mapping
 
@@ -75,6 +76,9 @@ N_SD = 2.0
 RELATIVE_SD = 0.20
 #: Enzmann's volumes per cardiac cycle [ml] become flows [ml/s] at a resting adult's heart rate [1/min]
 HEART_RATE_PER_MIN = 70.0
+#: a label on more vessels than this is a whole-brain tree's territory label, not a label in pieces (a
+#: segmentation's gaps make a few: TopCoW MR 003 has R-ICA-1..3; BraVa BG0003's territories have 17-55)
+TREE_LABEL_VESSELS = 4
 #: a hypoplastic A1 or P1: diameter below 1 mm (radius below 0.05 cm), the usual definition
 HYPOPLASTIC_RADIUS_CM = 0.05
 
@@ -256,18 +260,24 @@ _CLASS_OF = {"ICA": "ICA", "VA": "VA", "BA": "BA", "MCA": "MCA", "M1": "MCA", "A
              "P1": "P1", "P2": "P2", "PCA": "P2", "PComm": "PComm", "AComm": "AComm"}
 
 
-def vessel_class(name: str, label: str | None, territory: str | None = None) -> tuple[str, str | None, str] | None:
+def vessel_class(name: str, label: str | None, territory: str | None = None, *,
+                 crowded: bool = False) -> tuple[str, str | None, str] | None:
     """(class, side, circle name) of a vessel, or None.
 
     From its name without a piece number (R-ICA-2 -> R-ICA; the geometry stage's R-A1, R-P2, AComm, ...),
     else its label, each in one spelling (anatomy.canonical_label: R-Pcom -> R-PComm): an ACA not split by
-    an AComm is an A2, a PCA not split by a PComm a P2. A vessel with a `territory` (a whole-brain tree's
-    branch, R-MCA-17) has none, unless its label is an inflow trunk's (TRUNK_LABELS). A name without a
-    side (the thesis's ICA) takes its label's side."""
+    an AComm is an A2, a PCA not split by a PComm a P2. A name without a side (the thesis's ICA) takes its
+    label's side. A whole-brain tree's branches have none, unless their label is an inflow trunk's
+    (TRUNK_LABELS): a vessel with a `territory` (network.json's, R-MCA-17), and, where the network.json is
+    not known, a vessel of a `crowded` label (more than TREE_LABEL_VESSELS vessels) unless its name is a
+    circle name as it stands (the M1 named R-MCA at the root of a territory's tree)."""
     lab = canonical_label(label)
-    if territory and territory.strip() and lab not in TRUNK_LABELS:
+    branch = lab not in TRUNK_LABELS
+    if branch and territory and territory.strip():
         return None
-    for text in (re.sub(r"-\d+$", "", name or ""), lab):
+    # a crowded label's vessels by their name as it stands; the others by the name's root, then the label
+    names = (name or "",) if branch and crowded else (re.sub(r"-\d+$", "", name or ""), lab)
+    for text in names:
         c = canonical_label(text)
         side = side_of(c)
         cls = _CLASS_OF.get(c[2:] if side else c)
@@ -280,9 +290,12 @@ def classify(vessels, territories: Mapping[str, str | None] | None = None) -> li
     """The vessels with a class, in the network's order. `vessels`: objects with name, label,
     r_proximal_cm and r_distal_cm (network.Vessel); `territories`: vessel name -> its network.json
     `territory` field (a whole-brain tree's)."""
+    vessels = list(vessels)
+    count = Counter(canonical_label(v.label) for v in vessels)
     out = []
     for v in vessels:
-        c = vessel_class(v.name, v.label, (territories or {}).get(v.name))
+        c = vessel_class(v.name, v.label, (territories or {}).get(v.name),
+                         crowded=count[canonical_label(v.label)] > TREE_LABEL_VESSELS)
         if c is not None:
             out.append(Classified(v.name, c[0], c[1], c[2], 0.5 * (v.r_proximal_cm + v.r_distal_cm)))
     return out
