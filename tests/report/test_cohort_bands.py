@@ -70,6 +70,18 @@ def test_cohort_counts_vessels_outside_and_shows_the_variant(results_root, tmp_p
     assert got.loc["none_out"].tolist() == [{""}, {""}] and got.loc["bad_variant"].tolist() == [{""}, {""}]
 
 
+def test_a_patient_without_a_classified_vessel_counts_none(results_root, tmp_path):
+    """A model with no vessel of a class (bands.csv without rows, as the thesis's tapered tube's) shows '–',
+    not 0, in the outside column."""
+    results = tmp_path / "results"
+    pres = copy_patient(results_root, results, "tube")
+    b = pd.read_csv(pres / "analysis" / "bands.csv")
+    b.iloc[0:0].to_csv(pres / "analysis" / "bands.csv", index=False)
+    assert main(["cohort", str(results), "--out", str(results / "cohort")]) == 0
+    cells = re.findall(r"<td[^>]*>(.*?)</td>", row_of((results / "cohort" / "report.html").read_text(), "tube"), re.S)
+    assert cells[6:8] == ["0", "–"]
+
+
 def test_one_spelling_per_label(results_root, tmp_path):
     """One patient spells the third vessel's label R-PComm, another TopCoW's R-Pcom, a third r_pcom: the
     cohort's summary.csv and distributions have one label, R-PComm."""

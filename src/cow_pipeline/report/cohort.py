@@ -75,7 +75,8 @@ def patient_overview(pid: str, layout: ResultsLayout, metrics: pd.DataFrame, out
             # scenario-vessel pairs whose pressure falls below atmospheric anywhere along the vessel
             "below_atmospheric": int((metrics["p_lowest_mmHg"] < LOWEST_PLAUSIBLE_MMHG).sum())
             if "p_lowest_mmHg" in metrics else None,
-            "outside_bands": outside_count(bands, metrics) if bands is not None else None,
+            # None: no bands.csv (an older analysis), or no vessel with a class (the thesis's tapered tube)
+            "outside_bands": outside_count(bands, metrics) if bands is not None and len(bands) else None,
             "imaged": layout.geometry_network.is_file(), **(variant or _NO_VARIANT),
             "report": os.path.relpath(report, out_dir) if report.is_file() else None}
 
