@@ -433,11 +433,26 @@ def cohort_distributions(rows, path: Path, *, title: str,
         ax.set_ylabel(f"{METRIC_DOC[col]}\n[{METRIC_UNITS[col]}]", fontsize=8)
         ax.grid(alpha=0.3, axis="y")
         ax.tick_params(axis="x", labelrotation=45, labelsize=7)
+        _readable_range(ax, rows[col].dropna().to_numpy())
     axes[0, 0].legend(fontsize=7, loc="best")
     n = rows["patient"].nunique()
     fig.suptitle(f"{title}: {n} patient{'s' if n != 1 else ''}, every scenario", fontsize=10)
     fig.tight_layout()
     return _save(fig, path)
+
+
+def _readable_range(ax, values) -> None:
+    """Values that (nearly) all agree, such as one vessel's flow share of 1 in every scenario, on an axis of
+    +-5 % around them: matplotlib would spread their 1e-7 differences over the axis with an offset label
+    ('1e-6+1') that reads as nonsense."""
+    if not len(values):
+        return
+    lo, hi = float(np.min(values)), float(np.max(values))
+    scale = max(abs(lo), abs(hi))
+    if hi - lo <= 1e-3 * scale:
+        pad = 0.05 * scale or 1.0
+        ax.set_ylim(lo - pad, hi + pad)
+    ax.ticklabel_format(axis="y", useOffset=False)
 
 
 #: markers of a vessel's side in the cohort's band figure
