@@ -363,5 +363,10 @@ def _from_dict(d, *, source: str | None) -> CircleVariant:
         if value is None and k not in reasons:
             raise InputError(f"entry {k} is null (not assessed) without a reason", source=source,
                              field=f"variant.not_assessed.{k}")
-    return CircleVariant(anterior=groups["anterior"], posterior=groups["posterior"], source=v["source"],
-                         not_assessed=reasons)
+    out = CircleVariant(anterior=groups["anterior"], posterior=groups["posterior"], source=v["source"],
+                        not_assessed=reasons)
+    for key in ("anterior_variant", "posterior_variant"):  # derived: a file that disagrees with its entries
+        if v[key] is not None and v[key] != getattr(out, key):
+            raise InputError(f"got {v[key]!r}, but the entries give {getattr(out, key)!r}", source=source,
+                             field=f"variant.{key}")
+    return out

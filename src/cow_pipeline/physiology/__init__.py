@@ -1,5 +1,6 @@
 """The healthy adult population the pipeline's defaults come from and its results are checked against:
-published flows and pressures (population.py).
+published flows and pressures (population.py) and the reference bands of the named vessels' mean flow and
+peak speed, with the allowances for the circle's variants (bands.py; docs/physiology.md).
 
 `carotid_pressure.csv` (columns t_s, p_mmHg; one period of 1.1 s, 1 ms steps): the 3-D fluid-structure
 reference pressure at the midpoint of the common carotid artery of benchmark 2 of Boileau et al. 2015, "A

@@ -411,30 +411,97 @@ def metrics_vs_area_reduction(metrics, path: Path, vessels=None) -> Path:
     return _save(fig, path)
 
 
-def cohort_distributions(summary, path: Path, metrics=("p_mean_mmHg", "q_mean_ml_s", "pulsatility_index",
-                                                       "flow_share")) -> Path:
-    """Distribution of key metrics across patients and scenarios, per vessel label."""
-    labels = sorted(summary["label"].fillna(summary["vessel"]).unique())
+def cohort_distributions(rows, path: Path, *, title: str,
+                         metrics=("p_mean_mmHg", "q_mean_ml_s", "pulsatility_index", "flow_share")) -> Path:
+    """Distribution of key metrics across patients and scenarios, per label. `rows`: analysis/cohort.py's
+    distribution_rows of the patients drawn, with their `patient` (labels in one spelling; a whole-brain
+    tree's territories as '<territory> (territory)')."""
+    labels = sorted(rows["label"].unique())
     fig, axes = plt.subplots(len(metrics), 1, figsize=(max(8, 0.55 * len(labels) + 2), 2.6 * len(metrics)),
                              squeeze=False)
-    key = summary["label"].fillna(summary["vessel"])
-    lesion = summary["area_reduction"] > 0
+    key = rows["label"]
+    lesion = rows["area_reduction"] > 0
     rng = np.random.default_rng(0)
     for ax, col in zip(axes[:, 0], metrics):
-        data = [summary.loc[key == lab, col].dropna().to_numpy() for lab in labels]
+        data = [rows.loc[key == lab, col].dropna().to_numpy() for lab in labels]
         ax.boxplot([d if len(d) else [np.nan] for d in data], tick_labels=labels, showfliers=False)
         for i, lab in enumerate(labels):
             for sel, colour, name in ((~lesion, "#2471a3", "no stenosis"), (lesion, "#c0392b", "with a stenosis")):
-                d = summary.loc[(key == lab) & sel, col].dropna().to_numpy()
+                d = rows.loc[(key == lab) & sel, col].dropna().to_numpy()
                 ax.plot(i + 1 + 0.1 * rng.standard_normal(len(d)), d, ".", color=colour, alpha=0.7, ms=5,
                         label=name if i == 0 else None)
         ax.set_ylabel(f"{METRIC_DOC[col]}\n[{METRIC_UNITS[col]}]", fontsize=8)
         ax.grid(alpha=0.3, axis="y")
         ax.tick_params(axis="x", labelrotation=45, labelsize=7)
+        _readable_range(ax, rows[col].dropna().to_numpy())
     axes[0, 0].legend(fontsize=7, loc="best")
-    fig.suptitle(f"Key metrics across {summary['patient'].nunique()} patients and their scenarios "
-                 "(vessel midpoints; dots = one scenario of one patient)", fontsize=10)
+    n = rows["patient"].nunique()
+    fig.suptitle(f"{title}: {n} patient{'s' if n != 1 else ''}, every scenario", fontsize=10)
     fig.tight_layout()
+    return _save(fig, path)
+
+
+def _readable_range(ax, values) -> None:
+    """Values that (nearly) all agree, such as one vessel's flow share of 1 in every scenario, on an axis of
+    +-5 % around them: matplotlib would spread their 1e-7 differences over the axis with an offset label
+    ('1e-6+1') that reads as nonsense."""
+    if not len(values):
+        return
+    lo, hi = float(np.min(values)), float(np.max(values))
+    scale = max(abs(lo), abs(hi))
+    if hi - lo <= 1e-3 * scale:
+        pad = 0.05 * scale or 1.0
+        ax.set_ylim(lo - pad, hi + pad)
+    ax.ticklabel_format(axis="y", useOffset=False)
+
+
+#: markers of a vessel's side in the cohort's band figure
+SIDE_MARKERS = {"R": "o", "L": "s", "": "D"}
+
+
+def cohort_bands(rows, path: Path, *, population: dict, classes, quantities: dict, log_scale=()) -> Path:
+    """Each vessel class's values across patients over the population's band: one panel per quantity
+    (`quantities`: column -> axis title), the classes of `classes` along x with their band shaded
+    (`population`: (class, quantity) -> (low, high)), one dot per patient and vessel (colour: the patient;
+    marker: the side; open: an allowance applied, its own band differs). `rows`: analysis/bands.csv rows of
+    the patients' control scenarios with their `patient`."""
+    present = [c for c in classes if (rows["class"] == c).any()]
+    patients = list(dict.fromkeys(rows["patient"]))
+    colours = {p: plt.get_cmap("tab10")(i % 10) for i, p in enumerate(patients)}
+    fig, axes = plt.subplots(len(quantities), 1, figsize=(max(7.0, 0.9 * len(present) + 2.5), 3.3 * len(quantities)),
+                             squeeze=False)
+    rng = np.random.default_rng(1)
+    for ax, (q, title) in zip(axes[:, 0], quantities.items()):
+        for i, cls in enumerate(present):
+            band = population.get((cls, q))
+            if band is not None:
+                ax.bar(i, band[1] - band[0], bottom=band[0], width=0.7, color=BAND_COLOURS["band"], zorder=1)
+            else:
+                ax.text(i, 0.02, "no band", transform=ax.get_xaxis_transform(), ha="center", fontsize=7, color="0.5")
+            mine = rows[(rows["class"] == cls) & (rows["quantity"] == q)]
+            for r in mine.itertuples():
+                y = abs(r.value) if "magnitude" in r.compared else r.value
+                c = colours[r.patient]
+                ax.plot(i + 0.12 * rng.standard_normal(), y, SIDE_MARKERS.get(r.side or "", "D"), ms=6, color=c,
+                        mfc="white" if r.allowance else c, mew=1.3, zorder=3)
+        ax.set_xticks(range(len(present)), present, fontsize=8)
+        ax.set_ylabel(title, fontsize=8)
+        ax.set_ylim(min(0.0, ax.get_ylim()[0]), 1.08 * ax.get_ylim()[1])
+        if q in log_scale:
+            ax.set_yscale("symlog", linthresh=1.0, linscale=1.5)
+            lo, hi = ax.get_ylim()
+            ticks = [t for t in (-2, -1, -0.5, 0, 0.5, 1, 2, 5, 10, 20) if lo <= t <= hi]
+            ax.set_yticks(ticks, [f"{t:g}" for t in ticks])
+        ax.grid(alpha=0.3, axis="y")
+        ax.tick_params(axis="y", labelsize=7.5)
+    handles = [plt.Line2D([], [], ls="none", marker="o", color=colours[p], label=p) for p in patients]
+    handles += [plt.Line2D([], [], ls="none", marker=m, color="0.3", label=f"side {s or 'none'}")
+                for s, m in SIDE_MARKERS.items() if (rows["side"].fillna("") == s).any()]
+    handles += [plt.Line2D([], [], ls="none", marker="o", color="0.3", mfc="white", label="allowance applied"),
+                plt.Rectangle((0, 0), 1, 1, color=BAND_COLOURS["band"], label="healthy adults' band")]
+    legend_in = 0.15 + 0.2 * -(-len(handles) // 4)
+    fig.legend(handles=handles, fontsize=7, ncol=min(4, len(handles)), loc="upper center", frameon=False)
+    fig.tight_layout(rect=(0, 0, 1, 1 - legend_in / fig.get_figheight()))
     return _save(fig, path)
 
 
@@ -593,3 +660,86 @@ def territory_summary(shares, vessel_values, path: Path, *, reference: dict, dis
         axes[0, 2].set_title(f"Mean flow over the vessels ({scen[0]})", fontsize=9)
     fig.tight_layout()
     return _save(fig, path)
+
+
+#: markers of the scenarios in the band figures: the control first (filled), the others open
+BAND_MARKERS = ("o", "s", "^", "D", "v")
+BAND_COLOURS = {"inside": "#1f618d", "outside": "#c0392b", "band": "#aed6f1", "population": "#566573"}
+
+
+def _band_rows(bands):
+    """The vessels of a bands table in its order, each with its class, allowance and magnitude flag."""
+    first = bands.drop_duplicates("vessel")
+    return [(r.vessel, r["class"], r.allowance, "magnitude" in r.compared)
+            for _, r in first.iterrows()]
+
+
+def band_check(bands, path: Path, *, scenarios, population: dict, quantities: dict, log_scale=()) -> Path:
+    """Each vessel's value over its band, one row per vessel: per quantity a panel (`quantities`: column ->
+    axis title, e.g. q_mean_ml_s -> 'mean flow [ml/s]'); the band it is checked against shaded, the class's
+    population band outlined where an allowance changed it; one marker per scenario of `scenarios` (the
+    control first, filled), red where outside. `bands`: analysis/bands.csv rows; `population`: (class,
+    quantity) -> (low, high); `log_scale`: the quantities drawn linear to 1 and logarithmic beyond."""
+    rows = _band_rows(bands)
+    n = len(rows)
+    fig, axes = plt.subplots(1, len(quantities), figsize=(11.0, 1.5 + 0.42 * n), squeeze=False,
+                             sharey=True, gridspec_kw=dict(wspace=0.08))
+    for ax, (q, title) in zip(axes[0], quantities.items()):
+        sub = bands[bands["quantity"] == q]
+        for i, (vessel, cls, allowance, magnitude) in enumerate(rows):
+            y = n - 1 - i
+            mine = sub[sub["vessel"] == vessel]
+            if mine.empty:
+                ax.text(0.01, y, "no band", transform=ax.get_yaxis_transform(), fontsize=7, color="0.5",
+                        va="center")
+                continue
+            lo, hi = float(mine["band_low"].iloc[0]), float(mine["band_high"].iloc[0])
+            ax.barh(y, hi - lo, left=lo, height=0.6, color=BAND_COLOURS["band"], zorder=1)
+            pop = population.get((cls, q))
+            if pop is not None and not np.allclose(pop, (lo, hi)):
+                ax.barh(y, pop[1] - pop[0], left=pop[0], height=0.6, fill=False, ls="--", lw=0.8,
+                        edgecolor=BAND_COLOURS["population"], zorder=2)
+            for k, sc in enumerate(scenarios):
+                r = mine[mine["scenario"] == sc]
+                if r.empty:
+                    continue
+                value = float(r["value"].iloc[0])
+                x = abs(value) if magnitude and q.startswith("q_") else value
+                bad = str(r["inside"].iloc[0]) == "False"
+                colour = BAND_COLOURS["outside" if bad else "inside"]
+                ax.plot(x, y + 0.12 * (k - 0.5 * (len(scenarios) - 1)), BAND_MARKERS[k % len(BAND_MARKERS)],
+                        ms=6.5 if k == 0 else 5.5, color=colour, mfc=colour if k == 0 else "white", mew=1.3, zorder=3)
+        ax.set_xlabel(title, fontsize=8.5)
+        ax.set_xlim(left=min(0.0, ax.get_xlim()[0]))
+        if q in log_scale:  # linear to 1, logarithmic beyond: an AComm's 0.3 and an ICA's 10 ml/s both readable
+            ax.set_xscale("symlog", linthresh=1.0, linscale=1.5)
+            lo, hi = ax.get_xlim()
+            ticks = [t for t in (-5, -2, -1, -0.5, 0, 0.5, 1, 2, 5, 10, 20, 50) if lo <= t <= hi]
+            ax.set_xticks(ticks, [f"{t:g}" for t in ticks])
+        ax.axvline(0.0, color="0.6", lw=0.6)
+        ax.grid(alpha=0.3, axis="x")
+        ax.tick_params(labelsize=7.5)
+    labels = [(f"{v} (|q|)" if m else v) if v == c else f"{v} ({c}{', |q|' if m else ''})" for v, c, _, m in rows]
+    labels = [lab + (f"\n{_short_allowance(a)}" if a else "") for lab, (_, _, a, _) in zip(labels, rows)]
+    axes[0, 0].set_yticks(range(n - 1, -1, -1), labels, fontsize=7.5)
+    axes[0, 0].set_ylim(-0.7, n - 0.3)
+    handles = [plt.Line2D([], [], ls="none", marker=BAND_MARKERS[k % len(BAND_MARKERS)], color="#1f618d",
+                          mfc="#1f618d" if k == 0 else "white", label=sc + (" (control)" if k == 0 else ""))
+               for k, sc in enumerate(scenarios)]
+    handles.append(plt.Rectangle((0, 0), 1, 1, color=BAND_COLOURS["band"], label="band checked against"))
+    if any(a for _, _, a, _ in rows):
+        handles.append(plt.Rectangle((0, 0), 1, 1, fill=False, ls="--", edgecolor=BAND_COLOURS["population"],
+                                     label="population band, before the allowance"))
+    if (bands["inside"].astype(str) == "False").any():
+        handles.append(plt.Line2D([], [], ls="none", marker="o", color=BAND_COLOURS["outside"],
+                                  label="outside its band"))
+    fig.legend(handles=handles, loc="upper center", ncol=min(4, len(handles)), fontsize=7.5, frameon=False)
+    legend_rows = -(-len(handles) // 4)
+    fig.subplots_adjust(left=0.22, right=0.98, bottom=0.9 / fig.get_figheight(),
+                        top=1 - (0.25 + 0.22 * legend_rows) / fig.get_figheight())
+    return _save(fig, path)
+
+
+def _short_allowance(text: str) -> str:
+    """An allowance's text without its parenthesised details, for a figure's row label."""
+    return "; ".join(part.split(" (")[0] for part in text.split("; "))
