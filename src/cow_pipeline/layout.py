@@ -260,10 +260,12 @@ class CohortLayout:
         return ResultsLayout.of(self.results_dir, pid)
 
     def patients(self, exclude: Path | None = None) -> list[str]:
-        """Every patient folder present: not hidden, not the cohort folder (nor `exclude`)."""
+        """Every patient folder present: not hidden, not the cohort's own folders (cohort/, and logs/ and
+        benchmarks/, where its job's log and benchmark go), nor `exclude`."""
         skip = Path(exclude).resolve() if exclude is not None else None
+        own = {COHORT, self.log.parent.name, self.benchmark.parent.name}
         return sorted(d.name for d in self.results_dir.iterdir()
-                      if d.is_dir() and not d.name.startswith(".") and d.name != COHORT and d.resolve() != skip)
+                      if d.is_dir() and not d.name.startswith(".") and d.name not in own and d.resolve() != skip)
 
 
 def job_name(stage: str, batch=None) -> str:

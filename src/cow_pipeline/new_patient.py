@@ -155,9 +155,10 @@ def new_patient(input_path, out) -> Path:
         raise InputError("file not found; accepted: a segmentation, centerline file, network.json or vessel table",
                          source=str(src))
     pid = out.resolve().name
-    if not PATIENT_ID.match(pid) or pid == "cohort":
+    if not PATIENT_ID.match(pid) or pid in ("cohort", "logs", "benchmarks"):
         raise InputError(f"the folder's name '{pid}' is the patient id; accepted: letters, digits, '_', '.', '-', "
-                         "not starting with '.', and not 'cohort' (the cohort report's folder)", source=str(out))
+                         "not starting with '.', and not 'cohort', 'logs' or 'benchmarks' (the results folder's own "
+                         "folders)", source=str(out))
     if out.exists() and (not out.is_dir() or any(out.iterdir())):
         raise InputError("exists and is not an empty folder; accepted: a new folder name (nothing is overwritten)",
                          source=str(out))

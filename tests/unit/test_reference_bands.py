@@ -179,16 +179,24 @@ def test_hypoplastic_p1_beside_a_narrower_pcomm():
 
 def test_likely_causes():
     vb = circle(L_P1=0.58, L_PComm=0.5)[("L-P1", FLOW)]
-    narrow = VesselFacts(radius_cm=0.058, q_mean_ml_s=3.35, fast=True, inlet=False, only_path_to=0)
+    narrow = VesselFacts(radius_cm=0.058, q_mean_ml_s=3.35, fast=True, inlet="", only_path_to=0)
     assert (likely_cause(FLOW, 3.35, vb, narrow)
             == "too much flow through a narrow vessel: 0.58 mm radius carries 3.35 ml/s")
     assert likely_cause(FLOW, 1.0, vb, narrow) == ""  # inside
     a1 = circle()[("R-A1", FLOW)]
-    back = VesselFacts(radius_cm=0.11, q_mean_ml_s=-0.8, fast=False, inlet=False, only_path_to=0)
+    back = VesselFacts(radius_cm=0.11, q_mean_ml_s=-0.8, fast=False, inlet="", only_path_to=0)
     assert likely_cause(FLOW, -0.8, a1, back).startswith("reversed: fed from the other side")
     mca = circle()[("L-MCA", FLOW)]
-    alone = VesselFacts(radius_cm=0.14, q_mean_ml_s=4.4, fast=False, inlet=False, only_path_to=1)
+    alone = VesselFacts(radius_cm=0.14, q_mean_ml_s=4.4, fast=False, inlet="", only_path_to=1)
     assert likely_cause(FLOW, 4.4, mca, alone).startswith("the network's only path to the territory")
+    # a demand's pressure source: its trunk's Murray share, not a prescribed inflow; a wide, slow vessel
+    ba = circle()[("BA", FLOW)]
+    thin = VesselFacts(radius_cm=0.11, q_mean_ml_s=0.79, fast=False, inlet="source", only_path_to=0, nominal_ml_s=0.48)
+    assert likely_cause(FLOW, 0.79, ba, thin).startswith("its trunk's share of the territories' demand: 0.79 ml/s")
+    prescribed = VesselFacts(radius_cm=0.11, q_mean_ml_s=0.79, fast=False, inlet="flow", only_path_to=0)
+    assert likely_cause(FLOW, 0.79, ba, prescribed).startswith("the inflow prescribed at its inlet")
+    wide = VesselFacts(radius_cm=0.21, q_mean_ml_s=2.5, fast=False, inlet="", only_path_to=1)
+    assert likely_cause(SPEED, 20.0, circle()[("L-MCA", SPEED)], wide).startswith("slow: 2.50 ml/s through a lumen")
 
 
 def test_only_paths_on_a_hand_made_network():

@@ -14,6 +14,7 @@ from typing import Mapping
 import pandas as pd
 
 from ..anatomy import canonical_label
+from ..physics.boundary import PressureSource
 from ..physiology import bands as ref
 
 BANDS_COLUMNS = ("scenario", "vessel", "label", "class", "side", "quantity", "unit", "value", "compared",
@@ -45,6 +46,9 @@ def scenario_bands(rec, metrics: pd.DataFrame, territories: Mapping[str, str]) -
     checked = ref.vessel_bands(classified)
     inlets = {b.node for b in case.inlets}
     outlets = {b.node for b in case.boundaries} - inlets
+    # what an inlet vessel's end is (a prescribed inflow, or a demand's pressure source and its nominal flow)
+    kinds = {b.node: "source" if isinstance(b, PressureSource) else "flow" for b in case.inlets}
+    nominal = {r["vessel"]: r["nominal_ml_s"] for r in (case.metadata.get("demand") or {}).get("inlets", ())}
     only = ref.only_paths(case.network, inlets, outlets, [c.name for c in classified])
     rows = []
     for c in classified:
@@ -52,7 +56,8 @@ def scenario_bands(rec, metrics: pd.DataFrame, territories: Mapping[str, str]) -
         m = metrics.loc[c.name]
         facts = ref.VesselFacts(radius_cm=min(v.r_proximal_cm, v.r_distal_cm), q_mean_ml_s=float(m[ref.FLOW]),
                                 fast=ref.is_fast(c.vessel_class, float(m[ref.SPEED])),
-                                inlet=v.from_node in inlets or v.to_node in inlets, only_path_to=only[c.name])
+                                inlet=kinds.get(v.from_node) or kinds.get(v.to_node) or "",
+                                only_path_to=only[c.name], nominal_ml_s=nominal.get(c.name))
         for q in ref.QUANTITY_UNITS:
             vb = checked.get((c.name, q))
             if vb is None:

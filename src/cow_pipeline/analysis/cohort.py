@@ -56,10 +56,20 @@ def is_whole_brain_tree(territories: pd.DataFrame | None) -> bool:
     return bool((own["n_vessels"] > TREE_VESSELS_PER_TERRITORY).any())
 
 
-def distribution_rows(metrics: pd.DataFrame, territories: pd.DataFrame | None = None) -> pd.DataFrame:
+def unperfused_vessels(bands: pd.DataFrame | None) -> set:
+    """The vessels bands.csv leaves unchecked: those the case marks as carrying no flow (a piece the
+    segmentation cut off; boundaries/demand.py), whose pulsatility and share mean nothing."""
+    if bands is None or not len(bands):
+        return set()
+    return set(bands.loc[~bands["checked"].astype(bool), "vessel"])
+
+
+def distribution_rows(metrics: pd.DataFrame, territories: pd.DataFrame | None = None, *,
+                      unperfused: set = frozenset()) -> pd.DataFrame:
     """What the distribution figures draw of one patient (module docstring): columns scenario, label,
-    area_reduction and DISTRIBUTION_METRICS."""
-    rows = metrics.assign(label=group_names(metrics))
+    area_reduction and DISTRIBUTION_METRICS; without the `unperfused` vessels."""
+    rows = metrics[~metrics["vessel"].isin(unperfused)]
+    rows = rows.assign(label=group_names(rows))
     cols = ["scenario", "label", "area_reduction", *DISTRIBUTION_METRICS]
     if not is_whole_brain_tree(territories):
         return rows[cols].reset_index(drop=True)
@@ -81,5 +91,5 @@ def outside_count(bands: pd.DataFrame, metrics: pd.DataFrame) -> int:
 
 
 def control_bands(bands: pd.DataFrame, metrics: pd.DataFrame) -> pd.DataFrame:
-    """The band rows of the patient's control scenario."""
-    return bands[bands["scenario"] == control_scenario(metrics)]
+    """The checked band rows of the patient's control scenario (not the pieces without flow)."""
+    return bands[(bands["scenario"] == control_scenario(metrics)) & bands["checked"].astype(bool)]

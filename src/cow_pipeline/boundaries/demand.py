@@ -16,7 +16,8 @@ docs/physiology.md "Territory demand" has the choices and their reasons).
 3. **Supply.** Every inlet whose vessel is an inflow trunk is a pressure source (physics/boundary.py
    PressureSource): the source pressure has the shape of a carotid pressure waveform (Boileau et al. 2015,
    physiology/carotid_pressure.csv) and the mean P + dP_s, behind the resistance R_i = dP_s / q_i, q_i the
-   trunk's Murray share of its system's demand (r_i^n / sum r^n over the system's trunk inlets). A trunk
+   trunk's Murray share of its system's demand (r_i^n / sum r^n over the system's trunk inlets, r_i the mean
+   radius of the trunk's inlet vessel). A trunk
    carrying q_i has its inlet at the population mean pressure P; the network decides how the flows divide.
    A network without trunk labels has every inlet a source. Another inlet, where trunks exist, is the end
    of a piece the segmentation cut off: closed. A system with no trunk inlet is not supplied: its ends are
@@ -249,6 +250,15 @@ def _territory_demand(plan, weight, total, shares, supplied, system) -> None:
             plan.demand[n] = 0.0
 
 
+def trunk_radius_cm(network, node) -> float:
+    """A trunk's radius for its Murray share: its inlet vessel's mean radius along its length, not the radius
+    at its end, which the image border or a gap makes the least certain (TopCoW 003: the same right ICA is
+    2.56 mm at the CT's border and 1.97 mm at the MR's, 2.56 and 2.65 mm along the vessel)."""
+    v, _ = end_vessel(network, node)
+    x = np.linspace(0.0, v.length_cm, 33)
+    return float(np.mean(np.asarray(v.r0_cm(x), float)))
+
+
 def _supply(plan, network, inlets, trunks, supplied, system, d, n_exp) -> None:
     """Step 3: sources at the trunk inlets with their nominal flows; closed ends; unsupplied systems held."""
     s = d["inlets"]
@@ -256,7 +266,7 @@ def _supply(plan, network, inlets, trunks, supplied, system, d, n_exp) -> None:
     need = {}
     for n, q in plan.demand.items():
         need[system[n]] = need.get(system[n], 0.0) + q
-    w = {n: end_radius_cm(network, n) ** n_exp for n in trunks}
+    w = {n: trunk_radius_cm(network, n) ** n_exp for n in trunks}
     w_sys = {}
     for n in trunks:
         w_sys[system[n]] = w_sys.get(system[n], 0.0) + w[n]

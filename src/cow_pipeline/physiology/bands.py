@@ -423,14 +423,16 @@ def _anterior_allowances(vessels, out: dict) -> None:
 class VesselFacts:
     """What the likely cause of a vessel outside its band is told from: its narrowest radius [cm], mean
     flow [ml/s], whether its speed is above the speed band of its class (or, without one, above every
-    speed band), whether it starts at a prescribed-flow inlet, and the number of outlets it is the only
-    path to (0: none; there are other paths, or inlets beyond it)."""
+    speed band), what its end is where it is an inlet ('flow': a prescribed inflow; 'source': a pressure
+    source of the territory demand, with `nominal_ml_s`, its trunk's Murray share; '': no inlet), and the
+    number of outlets it is the only path to (0: none; there are other paths, or inlets beyond it)."""
 
     radius_cm: float
     q_mean_ml_s: float
     fast: bool
-    inlet: bool
+    inlet: str
     only_path_to: int
+    nominal_ml_s: float | None = None
 
 
 #: where a speed is 'fast' for a class without a speed band: above every class's band [cm/s]
@@ -450,10 +452,10 @@ def likely_cause(quantity: str, value: float, vb: VesselBand, facts: VesselFacts
     q, r = facts.q_mean_ml_s, _mm(facts.radius_cm)
     v = abs(value) if vb.band.magnitude else value
     if v > vb.high:
-        if facts.inlet:
-            return f"the inflow prescribed at its inlet: {abs(q):.2f} ml/s through {r} radius (patient.yaml inlets)"
         if quantity == SPEED or facts.fast:
             return f"too much flow through a narrow vessel: {r} radius carries {abs(q):.2f} ml/s"
+        if facts.inlet:
+            return _inlet_cause(facts, q)
         if facts.only_path_to:
             return f"the network's only path to the territory: {_beyond(facts.only_path_to)} its flow"
         if vb.band.vessel_class in COMMUNICATING:
@@ -461,13 +463,20 @@ def likely_cause(quantity: str, value: float, vb: VesselBand, facts: VesselFacts
         return "more flow than healthy: a collateral or the outlets beyond draw more than their share"
     if quantity == FLOW and not vb.band.magnitude and q < 0:
         return f"reversed: fed from the other side ({q:.2f} ml/s against its direction)"
+    if quantity == SPEED:
+        return f"slow: {abs(q):.2f} ml/s through a lumen of {r} radius, wider than a healthy one for that flow"
     if facts.inlet:
-        return f"the inflow prescribed at its inlet: {abs(q):.2f} ml/s (patient.yaml inlets)"
+        return _inlet_cause(facts, q)
     if facts.only_path_to:
         return f"the network's only path to the territory: {_beyond(facts.only_path_to)} little"
-    if quantity == SPEED:
-        return f"slow: {abs(q):.2f} ml/s through {r} radius"
     return "less flow than healthy: the outlets beyond draw less than their share, or a parallel path carries it"
+
+
+def _inlet_cause(facts: VesselFacts, q: float) -> str:
+    if facts.inlet == "source":
+        return (f"its trunk's share of the territories' demand: {abs(q):.2f} ml/s where its radius gives it "
+                f"{facts.nominal_ml_s:.2f} ml/s (the demand's Murray share); the circle carries the rest")
+    return f"the inflow prescribed at its inlet: {abs(q):.2f} ml/s (patient.yaml inlets)"
 
 
 def _beyond(n_outlets: int) -> str:

@@ -16,8 +16,9 @@ from pathlib import Path
 import pandas as pd
 
 from .. import provenance
-from ..analysis.cohort import canonical_labels, control_bands, distribution_rows, outside_count
+from ..analysis.cohort import canonical_labels, control_bands, distribution_rows, outside_count, unperfused_vessels
 from ..analysis.metrics import LOWEST_PLAUSIBLE_MMHG
+from ..analysis.tables import control_scenario
 from ..errors import InputError
 from ..io.analysis_files import read_bands, read_metrics
 from ..io.atomic import atomic_dir
@@ -60,6 +61,7 @@ def patient_overview(pid: str, layout: ResultsLayout, metrics: pd.DataFrame, out
     their healthy bands (None without analysis/bands.csv), and its circle's variant (`variant`: the
     variant strings and description, or the reason variant.json was refused)."""
     scen = list(dict.fromkeys(metrics["scenario"]))
+    control = control_scenario(metrics)
     conv, mass, inflow = 0, 0.0, float("nan")
     for sc in scen:
         s = layout.scenario_dir(sc) / "summary.json"
@@ -67,7 +69,8 @@ def patient_overview(pid: str, layout: ResultsLayout, metrics: pd.DataFrame, out
             d = read_json(s)
             conv += bool(d.get("converged"))
             mass = max(mass, float(d.get("mass_balance_error", 0.0)))
-            inflow = -sum(min(b["q_mean_out_ml_s"], 0.0) for b in d.get("boundaries", {}).values())
+            if sc == control:  # the control's inflow: a stenosis scenario's is what the lesion leaves
+                inflow = -sum(min(b["q_mean_out_ml_s"], 0.0) for b in d.get("boundaries", {}).values())
     report = layout.report_html
     return {"patient": pid, "scenarios": len(scen), "vessels": metrics["vessel"].nunique(), "converged": conv,
             "mass_balance": f"{mass:.2g}", "max_stenosis": f"{100 * metrics['area_reduction'].max():.0f}",
@@ -182,8 +185,8 @@ def _figures(found, tmp: Path) -> list[dict]:
                                    [p for p in found if not p.imaged and p not in cerebral])):
         if not members:
             continue
-        dist = pd.concat([distribution_rows(p.metrics, p.territories).assign(patient=p.pid) for p in members],
-                         ignore_index=True)
+        dist = pd.concat([distribution_rows(p.metrics, p.territories, unperfused=unperfused_vessels(p.bands))
+                          .assign(patient=p.pid) for p in members], ignore_index=True)
         f = figures.cohort_distributions(dist, tmp / f"distributions_{group}.png", title=title)
         figs.append({"key": f"distributions_{group}", "title": f"{title}: metric distributions",
                      "data_uri": data_uri(f),

@@ -41,6 +41,7 @@ from ..layout import ResultsLayout
 from ..patient_folder import plan_patient
 from ..result import SimulationResult
 from . import figures
+from .demand import demand_context, variant_context
 from .html import data_uri, render, table_html
 from .selection import VesselSelection, merged_polylines, node_points, select_vessels, vessel_polylines
 
@@ -641,4 +642,5 @@ def _render(patient_results, records, metrics, wia, order, figs, patient_dir, pl
         provenance_record=_provenance_record(patient_results),
         references=meta.get("references") or [], geometry_qc=_geometry_qc(patient_results, sel),
         calibration=_calibration(patient_results), bands=bands,
+        variant=variant_context(patient_results, records[0].case), demand=demand_context(records[0].case),
     )
