@@ -139,8 +139,8 @@ def cmd_geometry(args) -> Done:
 
 def cmd_new_patient(args) -> Done:
     out = new_patient(Path(args.input), Path(args.out))
-    return Done(f"wrote {out}/ (patient.yaml, README.md, inflow.csv, Snakefile and the input); run it with: "
-                f"cd {out} && snakemake --cores 2")
+    files = ", ".join(sorted(p.name for p in Path(out).iterdir()))
+    return Done(f"wrote {out}/ ({files}); run it with: cd {out} && snakemake --cores 2")
 
 
 def cmd_analyse(args) -> Done:

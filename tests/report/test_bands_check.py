@@ -110,5 +110,5 @@ def test_the_report_gives_the_verdict_and_every_vessel_outside(results_root, pat
     assert main(["report", str(patient_copy), "--out", str(patient_copy / "report.html"), "--patient-dir",
                  str(PATIENT)]) == 0
     page = text_of(patient_copy / "report.html")
-    assert ("MCA: mean flow 7.50 ml/s, band 1.51–3.51 ml/s; peak speed 300 cm/s, band 28–129 cm/s. Likely cause: "
+    assert ("MCA: mean flow 7.50 ml/s, band 1.51–3.51 ml/s; peak speed 300 cm/s, band 28.5–129 cm/s. Likely cause: "
             "too much flow through a narrow vessel: 1.34 mm radius carries 7.50 ml/s.") in page

@@ -461,7 +461,7 @@ def demand_record(network, plan, d, R, limited, full, flow, *, mu: float) -> dic
     for n, (nominal, Rs) in plan.sources.items():
         v, _ = end_vessel(network, n)
         inlets.append({"node": n, "vessel": v.name, "label": anatomy.canonical_label(v.label),
-                       "r_mm": 10.0 * end_radius_cm(network, n), "nominal_ml_s": nominal,
+                       "r_mm": 10.0 * trunk_radius_cm(network, n), "nominal_ml_s": nominal,
                        "expected_ml_s": _inflow(network, flow, n), "R_source_dyn_s_cm5": Rs})
     return {"total_ml_s": d["total_ml_s"], "age_years": d["age_years"], "shares": d["shares"],
             "mean_pressure_mmHg": s["mean_pressure_mmHg"], "source_drop_mmHg": s["source_drop_mmHg"],

@@ -47,7 +47,7 @@ def demand_context(case) -> dict | None:
     terr = pd.DataFrame([{"territory": t["territory"], "share of the total": t["share"], "outlets": t["outlets"],
                           "demand [ml/s]": t["demand_ml_s"], "mean model [ml/s]": t["expected_ml_s"],
                           "status": t["status"]} for t in d["territories"]])
-    sources = pd.DataFrame([{"inlet": s["vessel"], "label": s["label"], "r [mm]": s["r_mm"],
+    sources = pd.DataFrame([{"inlet": s["vessel"], "label": s["label"], "mean r [mm]": s["r_mm"],
                              "nominal [ml/s]": s["nominal_ml_s"], "mean model [ml/s]": s["expected_ml_s"],
                              "R source [dyn s/cm^5]": s["R_source_dyn_s_cm5"]} for s in d["inlets"]])
     limited = pd.DataFrame([{"outlet vessel": r["vessel"], "territory": r["territory"],

@@ -357,8 +357,9 @@ def _band_figure(bands: pd.DataFrame, records, sel: VesselSelection, fig_dir: Pa
 
 
 def _value(x: float, unit: str) -> str:
-    """A flow to 0.01 ml/s, a speed to 1 cm/s."""
-    return f"{x:.2f}" if unit == "ml/s" else f"{x:.0f}"
+    """A flow to 0.01 ml/s, a speed to 1 cm/s (to 0.1 cm/s below 100, so that a speed just outside its band
+    does not read as the band's edge)."""
+    return f"{x:.2f}" if unit == "ml/s" else f"{x:.0f}" if abs(x) >= 100 else f"{x:.1f}"
 
 
 def _band_range(r) -> str:
