@@ -99,6 +99,18 @@ def test_a_missing_territory_draws_nothing_and_is_named(tmp_path):
     assert sum(t["demand_ml_s"] for t in d["territories"]) == pytest.approx((1 - 0.18 - 0.08) * TOTAL_ML_S, rel=1e-12)
 
 
+def test_an_outlet_block_keeps_its_own_condition_beside_demand(tmp_path):
+    """The R-MCA's outlet given as a block: it keeps its Windkessel, its territory is neither sized nor
+    missing, and the other territories draw their demand."""
+    extra = ("outlets: [{vessel: R-MCA, kind: windkessel3, R1_dyn_s_cm5: 11600, R2_dyn_s_cm5: 12300, "
+             "C_cm5_dyn: 7.87e-5, p_out_mmHg: 10}]\n")
+    case = build_cases(_patient(tmp_path, CIRCLE.read_text(), extra=extra))[0]
+    d = _demand(case)
+    assert case.boundary_at("o_rmca").R1_dyn_s_cm5 == 11600 and d["missing"] == []
+    status = {t["territory"]: t["status"] for t in d["territories"]}
+    assert status["R-MCA"] == "given (an outlet block)" and status["L-MCA"] == "met"
+
+
 def test_the_pieces_of_one_label_add_no_flow(tmp_path):
     """The L-ICA in two pieces (a gap in the label map): the proximal piece reaches no territory, so both its
     ends are closed and it adds no flow; its distal piece is the left trunk."""

@@ -185,6 +185,7 @@ class DemandPlan:
     unperfused: list = field(default_factory=list)  # {"vessels": [...], "reason": ...}
     missing: list = field(default_factory=list)  # territories with no outlet
     not_reached: list = field(default_factory=list)  # territories whose outlets no trunk supplies
+    given: list = field(default_factory=list)  # territories fed by the patient's own outlet blocks
 
 
 def _category(network, node, territories) -> str:
@@ -211,9 +212,12 @@ def plan_demand(network, territories: dict, taken: set, d: dict, *, src) -> Dema
     supplied = {system[n] for n in (trunks or inlets)}
     for n in outlets:
         plan.category[n] = _category(network, n, territories)
+    # territories the patient's own outlet blocks feed: given, not missing
+    given = {_category(network, n, territories) for n in boundary_nodes(network) if n in taken}
+    plan.given = sorted(given & set(anatomy.TERRITORIES))
     n_exp = d["flow_split_exponent"]
     weight = {n: end_radius_cm(network, n) ** n_exp for n in outlets}
-    _territory_demand(plan, weight, d["total_ml_s"], d["shares"], supplied, system)
+    _territory_demand(plan, weight, d["total_ml_s"], d["shares"], supplied, system, given)
     if not any(q > 0 for q in plan.demand.values()):
         raise InputError("no outlet of the network belongs to a territory (MCA, ACA or PCA of a side: TopCoW labels, an "
                          "SWC tree's territory codes or a vessel table's territory column); demand: needs one. For "
@@ -222,8 +226,9 @@ def plan_demand(network, territories: dict, taken: set, d: dict, *, src) -> Dema
     return plan
 
 
-def _territory_demand(plan, weight, total, shares, supplied, system) -> None:
-    """plan.demand per outlet (step 2), territories missing or not reached."""
+def _territory_demand(plan, weight, total, shares, supplied, system, given) -> None:
+    """plan.demand per outlet (step 2), territories missing (no outlet, none `given` by an outlet block) or
+    not reached."""
     cat = plan.category
     pooled = {t: [n for n in cat if cat[n] == t] for t in anatomy.TERRITORIES}
     third = [n for n in cat if cat[n] == THIRD_A2]
@@ -233,9 +238,9 @@ def _territory_demand(plan, weight, total, shares, supplied, system) -> None:
         groups["ACA"] = (aca, pooled["R-ACA"] + pooled["L-ACA"] + third)
     for t, (need, ns) in groups.items():
         fed = [n for n in ns if system[n] in supplied]
-        if not ns:
-            plan.missing += [t] if t in anatomy.TERRITORIES else ["R-ACA", "L-ACA"]
-        elif not fed:
+        if not ns and t not in given:
+            plan.missing.append(t)
+        elif ns and not fed:
             plan.not_reached.append(t)
         w = sum(weight[n] for n in fed)
         for n in ns:
@@ -296,8 +301,9 @@ def _supply(plan, network, inlets, trunks, supplied, system, d, n_exp) -> None:
 
 
 def _design(plan, given, d, floor: dict, period: float) -> tuple:
-    """The boundaries the sizing solves with (constant in time): sources at their mean, each demanding outlet
-    drawing its demand (a sink) or, where it reached its lower limit, its fully dilated resistance."""
+    """The boundaries the sizing solves with: the sources as they will be (the mean model takes their mean),
+    each demanding outlet drawing its demand (a constant sink) or, where it reached its lower limit, its
+    fully dilated resistance."""
     o = d["outlets"]
     out = list(given)  # the sources as they will be: their mean is what the mean model takes, their period its own
     out += [PressureSource(node=n, waveform=d["waveform"], R_dyn_s_cm5=R) for n, (_, R) in plan.sources.items()]
@@ -446,7 +452,7 @@ def demand_record(network, plan, d, R, limited, full, flow, *, mu: float) -> dic
         status = ("missing" if t in plan.missing else "not reached" if t in plan.not_reached else
                   "limited" if any(r["limited"] for r in mine) else
                   "shared with the third A2" if pooled and t in ("R-ACA", "L-ACA", THIRD_A2) else
-                  "met" if mine else "none")
+                  "met" if mine else "given (an outlet block)" if t in plan.given else "none")
         territories.append({"territory": t, "share": d["shares"].get(t), "outlets": len(mine),
                             "demand_ml_s": sum(r["demand_ml_s"] for r in mine),
                             "expected_ml_s": sum(r["expected_ml_s"] for r in mine), "status": status})
