@@ -45,8 +45,10 @@ demo: $(STAMP)
 	for f in results/*/report.html; do case $$f in results/cohort/*) ;; *) echo "  $$PWD/$$f";; esac; done; \
 	echo "Cohort report: $$PWD/results/cohort/report.html"; exit $$status
 
+# on both cores (pytest-xdist): each test file on one worker, the files sharing a costly session fixture on
+# the same one (tests/conftest.py); every test keeps its own scratch folders, ports and daemons
 test: $(STAMP) browser slurm
-	$(BIN)/python -m pytest -q tests
+	$(BIN)/python -m pytest -q -n 2 --dist loadgroup tests
 
 # the inner loop: unit tests that run no workflow, no VMTK extraction and no solver in a subprocess
 # (those are marked `slow`); under a minute on 2 cores. `make test` runs everything.

@@ -34,3 +34,19 @@ def tube_case(**over):
 @pytest.fixture
 def tube_dict():
     return tube_case()
+
+
+# ---- parallel runs (pytest-xdist, `make test` runs `-n 2 --dist loadgroup`) ----------------------------
+#: session fixtures several test files share, each costly (a whole workflow run, a simulated patient): the
+#: files that use one run on one worker, so it is made once
+SHARED_SESSION_FIXTURES = ("local_run", "results_root")
+
+
+def pytest_collection_modifyitems(config, items):
+    """Each test file runs on one worker (its module fixtures are made once), and the files that share a
+    costly session fixture run on the same worker. Without xdist the marks do nothing."""
+    for item in items:
+        if item.get_closest_marker("xdist_group"):
+            continue
+        shared = [f for f in SHARED_SESSION_FIXTURES if f in getattr(item, "fixturenames", ())]
+        item.add_marker(pytest.mark.xdist_group(shared[0] if shared else item.nodeid.split("::")[0]))
