@@ -37,7 +37,7 @@ docs/physiology.md "Territory demand" has the choices and their reasons).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -54,7 +54,7 @@ from ..physiology import population
 from ..solver.start import mean_flow
 from ..units import MMHG_DYN_CM2
 from .ends import boundary_nodes, end_radius_cm, end_vessel, inlet_nodes, systems
-from .outlets import auto_tree
+from .outlets import AUTO_KIND, AUTO_TREE, FLOW_SPLIT_EXPONENT, TIME_CONSTANT_S, auto_tree
 
 #: the bundled source-pressure shape: Boileau et al. 2015 benchmark 2's 3-D reference pressure in the common
 #: carotid artery (82-125 mmHg, period 1.1 s), used for its shape (scaled to the source's mean)
@@ -86,9 +86,7 @@ DEMAND_SPEC = (
           doc="each territory's share of Q, {R-MCA: 0.21, ...} (default Zarrinkoob et al. 2015: per side MCA 0.21, "
               "ACA 0.12, PCA 0.08; the other 0.18 leaves the carotids and the basilar before them); a territory "
               "left out draws nothing"),
-    Param(name="flow_split_exponent", unit="-", default=3.0, check="nonnegative", range=(0.0, 10.0),
-          why="0 shares equally, 2 by area, 3 is Murray's law; measured exponents are 2-3",
-          doc="outlets of a territory (and trunk inlets of a system) share by r^n"),
+    replace(FLOW_SPLIT_EXPONENT, doc="outlets of a territory (and trunk inlets of a system) share by r^n"),
     Param(name="inlets", unit="-", default=None, kind=dict, doc="the supply (DEMAND_INLETS_SPEC)"),
     Param(name="outlets", unit="-", default=None, kind=dict, doc="the outlet models (DEMAND_OUTLETS_SPEC)"),
 )
@@ -107,13 +105,10 @@ DEMAND_INLETS_SPEC = (
               "the source resistance"),
 )
 DEMAND_OUTLETS_SPEC = (
-    Param(name="kind", unit="-", default="windkessel3", kind=str, choices=("windkessel3", "structured_tree"),
-          doc="outlet model"),
+    AUTO_KIND,
     Param(name="p_out_mmHg", unit="mmHg", default=10.0, range=P_OUT_MMHG, why=P_OUT_WHY,
           doc="outflow (venous, intracranial) pressure"),
-    Param(name="time_constant_s", unit="s", default=1.0, check="positive", range=(1.0e-3, 100.0),
-          why="arterial Windkessel time constants are 0.5-2 s, the thesis's MCA 0.97 s",
-          doc="windkessel3: C = tau / R (Kang 2023 Table 5.1: R2 C = 0.97 s)"),
+    TIME_CONSTANT_S,
     Param(name="proximal_share", unit="-", default=0.49, check="fraction", range=(0.0, 0.9),
           why="R1 / (R1 + R2) is 0.485-0.52 in Kang 2023 Table 5.1; 0.9 leaves R2 a tenth",
           doc="windkessel3: R1 = share x R (Kang 2023 Table 5.1: MCA 0.485, ACA 0.52, PComm 0.52; gives the "
@@ -122,8 +117,7 @@ DEMAND_OUTLETS_SPEC = (
           why="the classical lower limit of cerebral autoregulation is a perfusion pressure of 50-60 mmHg",
           doc="lowest mean pressure at which an outlet's bed still draws its demand (fully dilated below it: "
               "60 mmHg, a perfusion pressure of 50 mmHg over p_out; Lassen 1959, Paulson et al. 1990)"),
-    Param(name="tree", unit="-", default=None, kind=dict,
-          doc="structured_tree: parameters shared by every tree (TREE_SPEC; lrr and r_min chosen per outlet)"),
+    AUTO_TREE,
 )
 
 

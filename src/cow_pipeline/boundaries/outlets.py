@@ -39,9 +39,21 @@ OUTLET_SPEC = (
     Param(name="p_out_mmHg", unit="mmHg", default=0.0, range=P_OUT_MMHG, why=P_OUT_WHY, doc="outflow pressure"),
 )
 
+# declared once for the automatic outlets of outlets_auto and of demand (demand.py)
+AUTO_KIND = Param(name="kind", unit="-", default="windkessel3", kind=str, choices=("windkessel3", "structured_tree"),
+                  doc="outlet model")
+FLOW_SPLIT_EXPONENT = Param(name="flow_split_exponent", unit="-", default=3.0, check="nonnegative", range=(0.0, 10.0),
+                            why="0 shares the flow equally, 2 by area, 3 is Murray's law; measured exponents are 2-3",
+                            doc="outlet k receives q_k ~ r_k^n of the total mean inflow (n = 3: Murray's law)")
+TIME_CONSTANT_S = Param(name="time_constant_s", unit="s", default=1.0, check="positive", range=(1.0e-3, 100.0),
+                        why="arterial Windkessel time constants are 0.5-2 s, the thesis's MCA 0.97 s",
+                        doc="windkessel3: C_k = tau / (R1 + R2) (default: the thesis's MCA Windkessel, R2 C = 0.97 s)")
+AUTO_TREE = Param(name="tree", unit="-", default=None, kind=dict,
+                  doc="structured_tree: parameters shared by every tree (alpha, beta, stiffness); r_min_cm and lrr are "
+                      "chosen per outlet to meet its resistance (auto_tree)")
+
 OUTLETS_AUTO_SPEC = (
-    Param(name="kind", unit="-", default="windkessel3", kind=str, choices=("windkessel3", "structured_tree"),
-          doc="outlet model"),
+    AUTO_KIND,
     Param(name="mean_pressure_mmHg", unit="mmHg", default=None, range=(0.0, 250.0),
           why="mean arterial pressure is 70-105 mmHg, cerebral arteries' 50-100; 250 is above any hypertensive "
               "crisis",
@@ -58,16 +70,11 @@ OUTLETS_AUTO_SPEC = (
           doc="where mean_pressure_mmHg holds: 'outlets' (every outlet at it) or 'inlets' (the flow-weighted "
               "mean inlet pressure at it: each outlet's resistance is lowered by the network's own mean "
               "pressure drop to it, so a large tree keeps its pressures physiological)"),
-    Param(name="flow_split_exponent", unit="-", default=3.0, check="nonnegative", range=(0.0, 10.0),
-          why="0 shares the flow equally, 2 by area, 3 is Murray's law; measured exponents are 2-3",
-          doc="outlet k receives q_k ~ r_k^n of the total mean inflow (n = 3: Murray's law)"),
-    Param(name="time_constant_s", unit="s", default=1.0, check="positive", range=(1.0e-3, 100.0),
-          why="arterial Windkessel time constants are 0.5-2 s, the thesis's MCA 0.97 s",
-          doc="windkessel3: C_k = tau / (R1 + R2) (default: the thesis's MCA Windkessel, R2 C = 0.97 s)"),
-    Param(name="tree", unit="-", default=None, kind=dict,
-          doc="structured_tree: parameters shared by every tree (alpha, beta, stiffness); r_min_cm and lrr are "
-              "chosen per outlet to meet its resistance (auto_tree)"),
+    FLOW_SPLIT_EXPONENT,
+    TIME_CONSTANT_S,
+    AUTO_TREE,
 )
+
 
 def outlet_block(block, raw, network, node_of, *, blood, src):
     """One outlet block of patient.yaml (OUTLET_SPEC) -> its boundary model."""
