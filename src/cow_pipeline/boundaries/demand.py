@@ -47,14 +47,13 @@ from ..case import Case
 from ..errors import InputError
 from ..io.waveform_csv import patient_file, read_pressure_csv
 from ..params import Param, parse_block
-from ..physics.boundary import (ClosedEnd, FlowInlet, P_OUT_MMHG, P_OUT_WHY, PressureBoundary, PressureSource,
-                                ResistanceOutlet, Windkessel3)
-from ..physics.inflow import PERIOD_S, PeriodicWaveform
+from ..physics.boundary import ClosedEnd, P_OUT_MMHG, P_OUT_WHY, PressureBoundary, PressureSource, Windkessel3
+from ..physics.inflow import PERIOD_S
 from ..physiology import population
-from ..solver.start import mean_flow
 from ..units import MMHG_DYN_CM2
 from .ends import boundary_nodes, end_radius_cm, end_vessel, inlet_nodes, systems
 from .outlets import AUTO_KIND, AUTO_TREE, FLOW_SPLIT_EXPONENT, TIME_CONSTANT_S, auto_tree
+from .targets import hold_targets
 
 #: the bundled source-pressure shape: Boileau et al. 2015 benchmark 2's 3-D reference pressure in the common
 #: carotid artery (82-125 mmHg, period 1.1 s), used for its shape (scaled to the source's mean)
@@ -64,8 +63,6 @@ CAROTID_PRESSURE_CSV = Path(__file__).resolve().parent.parent / "physiology" / "
 REFERENCE_AGE_YEARS = 47.0
 #: Amin-Hanjani et al. 2015 (n = 325, 18-84 years): the total cerebral flow falls 2.6 ml/min per year of age
 CBF_ML_MIN_PER_YEAR = -2.6
-#: at most this many sizings (each a mean solve) while outlets reach their lower limit
-MAX_SIZINGS = 12
 #: a vessel whose mean flow needs a Poiseuille drop above this is named (narrow_vessels): a cerebral artery of a
 #: healthy adult loses a few mmHg; 10 mmHg is more than the whole way from the ICA to the M1 loses
 POISEUILLE_DROP_MMHG = 10.0
@@ -294,19 +291,14 @@ def _supply(plan, network, inlets, trunks, supplied, system, d, n_exp) -> None:
                                     "another piece): closed, no flow"})
 
 
-def _design(plan, given, d, floor: dict, period: float) -> tuple:
-    """The boundaries the sizing solves with: the sources as they will be (the mean model takes their mean),
-    each demanding outlet drawing its demand (a constant sink) or, where it reached its lower limit, its
-    fully dilated resistance."""
-    o = d["outlets"]
-    out = list(given)  # the sources as they will be: their mean is what the mean model takes, their period its own
+def _design(plan, given, d) -> tuple:
+    """The boundaries the demand's outlets are sized in (targets.hold_targets puts each demanding outlet in):
+    the patient's own outlets, the sources as they will be (the mean model takes their mean), the held
+    sources and the closed ends."""
+    out = list(given)
     out += [PressureSource(node=n, waveform=d["waveform"], R_dyn_s_cm5=R) for n, (_, R) in plan.sources.items()]
     out += [_held(n, d) for n in plan.held]
     out += [ClosedEnd(node=n) for n in plan.closed]
-    for n, q in plan.demand.items():
-        if q > 0:
-            out.append(ResistanceOutlet(node=n, R_dyn_s_cm5=floor[n], p_out_dyn_cm2=o["p_out_mmHg"] * MMHG_DYN_CM2)
-                       if n in floor else FlowInlet(node=n, waveform=PeriodicWaveform.constant(-q, period)))
     return tuple(out)
 
 
@@ -316,34 +308,18 @@ def _held(node, d):
 
 
 def size_outlets(network, plan, given, d, *, blood, settings, src):
-    """Step 4: (R per demanding outlet [dyn s/cm^5], the outlets held at their lower limit, the mean flow at
-    full demand, the mean flow of the sized outlets)."""
+    """Step 4 (targets.hold_targets): (R per demanding outlet [dyn s/cm^5], the outlets held at their lower
+    limit, the mean flow at full demand, the mean flow of the sized outlets)."""
     o = d["outlets"]
     p_out, p_min = o["p_out_mmHg"] * MMHG_DYN_CM2, o["min_pressure_mmHg"] * MMHG_DYN_CM2
-    period = d["waveform"].period_s
     demanding = {n: q for n, q in plan.demand.items() if q > 0}
-    floor: dict = {}
-    full = None
-    for _ in range(MAX_SIZINGS):
-        case = Case(name="demand sizing", network=network, boundaries=_design(plan, given, d, floor, period),
-                    blood=blood, solver=settings, source=src)
-        flow = mean_flow(case)
-        full = full or flow
-        changed = False
-        for n, q in demanding.items():
-            p = flow.p_end[n]
-            if n in floor and (p - p_out) / floor[n] > q:  # it would draw more than its demand: not limited
-                del floor[n]
-                changed = True
-            elif n not in floor and p < p_min:
-                floor[n] = (p_min - p_out) / q
-                changed = True
-        if not changed:
-            R = {n: floor.get(n, (flow.p_end[n] - p_out) / q) for n, q in demanding.items()}
-            return R, set(floor), full, flow
-    raise InputError(f"the outlets reaching their lower limit (min_pressure_mmHg) did not settle in {MAX_SIZINGS} "
-                     "sizings; accepted: a lower demand.outlets.min_pressure_mmHg or demand.total_ml_s", source=src,
-                     field="demand")
+    case = Case(name="demand sizing", network=network, boundaries=_design(plan, given, d), blood=blood,
+                solver=settings, source=src)
+    # below p_min at its demand the bed is fully dilated: R_lo = (p_min - p_out) / q; no upper bound
+    held = hold_targets(case, demanding, {n: ((p_min - p_out) / q, math.inf) for n, q in demanding.items()},
+                        {n: p_out for n in demanding}, what="a lower demand.outlets.min_pressure_mmHg or "
+                        "demand.total_ml_s", field="demand")
+    return held.R, set(held.bound), held.at_targets, held.flow
 
 
 def _limiting_vessel(network, flow, node, deficit: float) -> dict:
